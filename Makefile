@@ -1,0 +1,40 @@
+# Two commands do all the set-up:  `make demo`  and  `make test`.
+# Each creates the virtual environment it needs (.venv-compat, .venv-latest) on first use.
+PYTHON ?= python3
+STACKS := compat latest
+EXTRAS_compat := dev,box2d,contrib,imitation
+EXTRAS_latest := dev,box2d,contrib,docs
+PYTEST_ARGS ?=
+
+.PHONY: demo test test-compat test-latest lint docs docs-serve clean
+
+.venv-%/.installed: pyproject.toml requirements/%.txt .ci/torch_spec.py
+	$(PYTHON) -m venv .venv-$*
+	.venv-$*/bin/pip install -q "$$($(PYTHON) .ci/torch_spec.py)"
+	.venv-$*/bin/pip install -q -e ".[$(EXTRAS_$*)]" -r requirements/$*.txt
+	touch $@
+
+## demo: SAIL end to end on CartPole (teacher -> demos -> SAIL and BC -> AER and P)
+demo: .venv-compat/.installed
+	.venv-compat/bin/python -m benchmarks.demo
+
+## test: the whole test suite on both dependency stacks
+test: test-compat test-latest
+
+test-%: .venv-%/.installed
+	@echo "== tests on the $* stack =="
+	.venv-$*/bin/python -m pytest -q -p no:cacheprovider $(PYTEST_ARGS)
+
+lint: .venv-latest/.installed
+	.venv-latest/bin/ruff check sail_sb3 tests benchmarks
+	.venv-latest/bin/ruff format --check sail_sb3 tests benchmarks
+	.venv-latest/bin/mypy sail_sb3
+
+docs: .venv-latest/.installed
+	.venv-latest/bin/mkdocs build --strict
+
+docs-serve: .venv-latest/.installed
+	.venv-latest/bin/mkdocs serve
+
+clean:
+	rm -rf .venv-compat .venv-latest site build *.egg-info

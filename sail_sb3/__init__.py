@@ -1,0 +1,24 @@
+"""sail_sb3: learning from observation for Gymnasium and Stable-Baselines3.
+
+Algorithms are imported on first use (``from sail_sb3 import SAIL``), so the command line and
+the data utilities start without building torch models.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from sail_sb3.version import __version__
+
+if TYPE_CHECKING:
+    from sail_sb3.sail import SAIL
+
+__all__ = ["SAIL", "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "SAIL":
+        from sail_sb3.sail import SAIL
+
+        return SAIL
+    raise AttributeError(f"module 'sail_sb3' has no attribute {name!r}")

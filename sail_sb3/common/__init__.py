@@ -1,0 +1,1 @@
+"""Pieces shared by every algorithm of ``sail_sb3``."""

@@ -1,0 +1,565 @@
+"""The learning-from-observation loop shared by SAIL and its baselines (BCO, IUPE).
+
+One loop, with the SAIL paper's Algorithm 1 line numbers:
+
+* line 5: I^s <- transitions of a uniform-random policy;
+* line 7: fit the inverse dynamics model M on I^s;
+* line 8: label every teacher state pair with M (sampled from softmax(M), or argmax);
+* line 9: behavioural cloning of pi on those labels (+ whatever loss a subclass adds);
+* lines 10-11: roll pi out, keep complete student trajectories;
+* line 12: append to I^s the student transitions a subclass selects (all, by default).
+
+Subclasses add only what is their own through three hooks: :meth:`_policy_aux_loss` (extra
+terms of the policy update), :meth:`_after_rollouts` (e.g. a discriminator update) and
+:meth:`_select_transitions` (which student transitions feed M).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import safe_mean
+from torch.nn import functional as F
+
+from sail_sb3.common.buffers import StudentTrajectory, TrajectoryBuffer, TransitionBuffer
+from sail_sb3.common.networks import InverseDynamicsModel
+from sail_sb3.common.policies import LfOPolicy
+from sail_sb3.demos import StateDemonstrations, load_demonstrations
+
+SelfLfO = TypeVar("SelfLfO", bound="LfOAlgorithm")
+
+
+def check_positive_int(name: str, value: Any) -> int:
+    """Return ``value`` if it is a positive integer, else raise a ``ValueError`` naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def check_probability(name: str, value: Any) -> float:
+    """Return ``value`` if it is a number in [0, 1], else raise a ``ValueError`` naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not (
+        0.0 <= float(value) <= 1.0
+    ):
+        raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
+    return float(value)
+
+
+def check_finite(model: str, iteration: int, **losses: th.Tensor | float) -> None:
+    """Stop training if a loss is NaN or inf, naming the model and the iteration."""
+    for name, value in losses.items():
+        if not np.isfinite(float(value)):
+            raise FloatingPointError(
+                f"{name} of model {model} is {float(value)} at iteration {iteration}; "
+                "training stopped before it corrupts the policy"
+            )
+
+
+class LfOAlgorithm(BaseAlgorithm):
+    """Base class of the LfO family: random exploration, inverse dynamics, BC, rollouts.
+
+    Args:
+        policy: policy class or name (``"MlpPolicy"``).
+        env: the environment: an env id, a gymnasium env or a VecEnv (``Box`` observations,
+            ``Discrete`` actions).
+        demonstrations: the teacher's demonstrations in any form
+            :func:`sail_sb3.demos.load_demonstrations` accepts. Teacher actions are never read.
+            May be ``None`` for a model that only predicts; required by :meth:`learn`.
+        learning_rate: learning rate of the policy (constant or SB3 schedule).
+        idm_learning_rate: learning rate of the inverse dynamics model M.
+        n_random_steps: environment steps of the uniform-random phase (Algorithm 1 line 5);
+            ``None`` gives the paper's ``|A| x 5000``.
+        n_steps: environment steps per sub-environment of each rollout phase.
+        batch_size: minibatch size of the policy update.
+        idm_batch_size: minibatch size of the inverse-model update.
+        policy_gradient_steps: policy gradient steps per iteration.
+        idm_gradient_steps: inverse-model gradient steps per iteration.
+        sample_labels: label teacher pairs by sampling from softmax(M) (``True``, the paper) or
+            by its argmax (``False``).
+        stochastic_rollouts: roll pi out by sampling its actions (``True``) or greedily.
+        idm_buffer_size: capacity of I^s in transitions (oldest dropped).
+        replay_buffer_size: capacity of the student replay buffer RB in transitions.
+        idm_holdout: random transitions held out of M's training to measure its accuracy.
+        idm_net_arch: hidden widths of M (paper: ``[32, 32]``).
+        idm_input: M's input, ``"delta"`` (``[s, s'-s]``) or ``"concat"`` (``[s, s']``).
+        policy_kwargs: extra arguments of the policy class.
+        stats_window_size: episodes averaged in ``rollout/`` logs.
+        tensorboard_log: tensorboard log directory (``None``: none).
+        verbose: 0 silent, 1 training info.
+        seed: seed of every random source (numpy, torch, environments, sampling).
+        device: torch device (``"auto"``, ``"cpu"``, ``"cuda"``).
+        _init_setup_model: build the networks at construction (SB3 convention).
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LfOPolicy}
+    policy: LfOPolicy
+    action_space: spaces.Discrete
+    observation_space: spaces.Box
+
+    def __init__(
+        self,
+        policy: str | type[LfOPolicy],
+        env: GymEnv | str | None,
+        demonstrations: Any = None,
+        *,
+        learning_rate: float | Schedule = 5e-4,
+        idm_learning_rate: float = 5e-3,
+        n_random_steps: int | None = None,
+        n_steps: int = 2048,
+        batch_size: int = 128,
+        idm_batch_size: int = 128,
+        policy_gradient_steps: int = 500,
+        idm_gradient_steps: int = 500,
+        sample_labels: bool = True,
+        stochastic_rollouts: bool = True,
+        idm_buffer_size: int = 1_000_000,
+        replay_buffer_size: int = 100_000,
+        idm_holdout: int = 1000,
+        idm_net_arch: Sequence[int] = (32, 32),
+        idm_input: str = "delta",
+        policy_kwargs: dict[str, Any] | None = None,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        if isinstance(policy, str) and policy not in self.policy_aliases:
+            raise ValueError(
+                f"unknown policy {policy!r}; known: {sorted(self.policy_aliases)}"
+            )
+        super().__init__(
+            policy=policy, env=env, learning_rate=learning_rate, policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
+            verbose=verbose, device=device, support_multi_env=True, seed=seed,
+            supported_action_spaces=None,
+        )
+        if self.observation_space is not None:  # None while SB3's load() rebuilds the model
+            self._check_spaces(self.observation_space, self.action_space)
+        self.idm_learning_rate = float(idm_learning_rate)
+        if n_random_steps is not None:
+            check_positive_int("n_random_steps", n_random_steps)
+        self.n_random_steps = n_random_steps
+        self.n_steps = check_positive_int("n_steps", n_steps)
+        self.batch_size = check_positive_int("batch_size", batch_size)
+        self.idm_batch_size = check_positive_int("idm_batch_size", idm_batch_size)
+        self.policy_gradient_steps = check_positive_int(
+            "policy_gradient_steps", policy_gradient_steps
+        )
+        self.idm_gradient_steps = check_positive_int("idm_gradient_steps", idm_gradient_steps)
+        self.sample_labels = bool(sample_labels)
+        self.stochastic_rollouts = bool(stochastic_rollouts)
+        self.idm_buffer_size = check_positive_int("idm_buffer_size", idm_buffer_size)
+        self.replay_buffer_size = check_positive_int("replay_buffer_size", replay_buffer_size)
+        if not isinstance(idm_holdout, int) or idm_holdout < 0:
+            raise ValueError(f"idm_holdout must be a non-negative integer, got {idm_holdout!r}")
+        self.idm_holdout = idm_holdout
+        self.idm_net_arch = [check_positive_int("idm_net_arch width", w) for w in idm_net_arch]
+        if idm_input not in ("delta", "concat"):
+            raise ValueError(f"idm_input must be 'delta' or 'concat', got {idm_input!r}")
+        self.idm_input = idm_input
+        self._iteration = 0
+        self.demonstrations: StateDemonstrations | None = None
+        if _init_setup_model:
+            self._setup_model()
+        if demonstrations is not None:
+            self.set_demonstrations(demonstrations)
+
+    # ------------------------------------------------------------------ set-up
+    @staticmethod
+    def _check_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> None:
+        if not isinstance(action_space, spaces.Discrete):
+            raise TypeError(
+                f"action space {action_space} is not supported: this algorithm needs a Discrete "
+                "action space"
+            )
+        if not isinstance(observation_space, spaces.Box):
+            raise TypeError(
+                f"observation space {observation_space} is not supported: this algorithm needs "
+                "a Box observation space"
+            )
+
+    @property
+    def obs_dim(self) -> int:
+        """Flattened observation size."""
+        return int(np.prod(self.observation_space.shape))
+
+    @property
+    def n_actions(self) -> int:
+        """Number of discrete actions."""
+        return int(self.action_space.n)
+
+    def _setup_model(self) -> None:
+        self._setup_lr_schedule()
+        self.set_random_seed(self.seed)
+        seed = self.seed if self.seed is not None else int(np.random.SeedSequence().entropy % 2**31)
+        self._np_rng = np.random.default_rng(seed)
+        self._th_gen = th.Generator(device=self.device).manual_seed(seed)
+        self.policy = self.policy_class(  # type: ignore[assignment]
+            self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs
+        ).to(self.device)
+        self.idm = InverseDynamicsModel(
+            self.obs_dim, self.n_actions, net_arch=self.idm_net_arch, input_mode=self.idm_input
+        ).to(self.device)
+        self.idm_optimizer = th.optim.Adam(self.idm.parameters(), lr=self.idm_learning_rate)
+        self.idm_buffer = TransitionBuffer(self.idm_buffer_size, self.observation_space.shape)
+        self.replay_buffer = TrajectoryBuffer(self.replay_buffer_size)
+        self._idm_holdout_data: tuple[th.Tensor, th.Tensor, th.Tensor] | None = None
+        self._open: list[tuple[list[np.ndarray], list[int], float]] = []
+
+    def _excluded_save_params(self) -> list[str]:
+        return [
+            *super()._excluded_save_params(), "demonstrations", "idm_buffer", "replay_buffer",
+            "_idm_holdout_data", "_open", "_np_rng", "_th_gen", "_teacher",
+        ]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy", "policy.optimizer", "idm", "idm_optimizer"], []
+
+    def set_demonstrations(self, demonstrations: Any) -> None:
+        """Validate ``demonstrations`` against the observation space and use them for training.
+
+        The policy's input standardisation is fitted on the teacher's states the first time
+        demonstrations are set (a loaded model keeps its own).
+        """
+        demos = load_demonstrations(demonstrations, observation_space=self.observation_space)
+        self.demonstrations = demos
+        obs, next_obs = demos.transitions()
+        self._teacher = (
+            th.as_tensor(obs.reshape(len(obs), -1), device=self.device),
+            th.as_tensor(next_obs.reshape(len(obs), -1), device=self.device),
+        )
+        if not bool(self.policy.obs_norm.fitted):
+            self.policy.obs_norm.fit(self._teacher[0])
+        self._on_demonstrations_set()
+
+    def _on_demonstrations_set(self) -> None:
+        """Hook: called after new demonstrations are validated."""
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """Set a new environment (spaces must match) and forget open rollout episodes."""
+        super().set_env(env, force_reset=force_reset)
+        self._open = []
+
+    # ----------------------------------------------------------- algorithm hooks
+    def _policy_aux_loss(
+        self, obs: th.Tensor, next_obs: th.Tensor, logits: th.Tensor
+    ) -> tuple[th.Tensor | None, dict[str, float]]:
+        """Hook: extra loss of the policy update on a teacher minibatch (none by default)."""
+        return None, {}
+
+    def _after_rollouts(self, trajectories: list[StudentTrajectory]) -> dict[str, float]:
+        """Hook: called with the episodes completed by the last rollout phase."""
+        return {}
+
+    def _select_transitions(self, trajectories: list[StudentTrajectory]) -> list[np.ndarray]:
+        """Hook: boolean mask per trajectory of the transitions appended to I^s (all)."""
+        return [np.ones(len(t), dtype=bool) for t in trajectories]
+
+    def _policy_optimizers(self) -> list[th.optim.Optimizer]:
+        """Optimizers stepped by the policy update (subclasses add their generator's)."""
+        return [self.policy.optimizer]
+
+    # ---------------------------------------------------------------- the loop
+    def _flat(self, x: np.ndarray) -> th.Tensor:
+        return th.as_tensor(x, dtype=th.float32, device=self.device).reshape(len(x), -1)
+
+    def _collect_random(self, callback: BaseCallback, n_steps: int) -> bool:
+        """Algorithm 1, line 5: I^s <- transitions of a uniform-random policy."""
+        assert self.env is not None and self._last_obs is not None
+        n_envs = self.env.num_envs
+        collected: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        for _ in range(-(-n_steps // n_envs)):
+            acts = self._np_rng.integers(self.n_actions, size=n_envs)
+            new_obs, _, dones, infos = self.env.step(acts)
+            self.num_timesteps += n_envs
+            next_obs = self._true_next_obs(new_obs, dones, infos)
+            collected.append((np.asarray(self._last_obs), acts, next_obs))
+            self._last_obs = new_obs
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+        obs, acts, next_obs = (np.concatenate(x) for x in zip(*collected))
+        obs, next_obs = obs.astype(np.float32), next_obs.astype(np.float32)
+        self.idm.fit_normalizers(obs.reshape(len(obs), -1), next_obs.reshape(len(obs), -1))
+        self._on_random_data(obs, acts, next_obs)
+        # Hold out some random transitions to measure M's accuracy on data it never fits.
+        n_hold = min(self.idm_holdout, len(obs) // 10)
+        perm = self._np_rng.permutation(len(obs))
+        hold, train = perm[:n_hold], perm[n_hold:]
+        if n_hold:
+            self._idm_holdout_data = (
+                self._flat(obs[hold]), th.as_tensor(acts[hold], device=self.device),
+                self._flat(next_obs[hold]),
+            )
+        self.idm_buffer.add(obs[train], acts[train], next_obs[train])
+        self._open = [([o], [], 0.0) for o in np.asarray(self._last_obs)]
+        return True
+
+    def _on_random_data(self, obs: np.ndarray, acts: np.ndarray, next_obs: np.ndarray) -> None:
+        """Hook: called once with the random-phase transitions (e.g. to fit normalisers)."""
+
+    @staticmethod
+    def _true_next_obs(new_obs: np.ndarray, dones: np.ndarray, infos: list[dict]) -> np.ndarray:
+        next_obs = np.array(new_obs, copy=True)
+        for i, done in enumerate(dones):
+            if done:
+                next_obs[i] = infos[i]["terminal_observation"]
+        return next_obs
+
+    def _fit_idm(self) -> dict[str, float]:
+        """Algorithm 1, line 7: improve M by supervised learning on I^s."""
+        self.idm.train()
+        losses = []
+        for _ in range(self.idm_gradient_steps):
+            obs, acts, next_obs = self.idm_buffer.sample(self.idm_batch_size, self._np_rng)
+            logits = self.idm(self._flat(obs), self._flat(next_obs))
+            loss = F.cross_entropy(logits, th.as_tensor(acts, device=self.device))
+            self.idm_optimizer.zero_grad()
+            loss.backward()
+            self.idm_optimizer.step()
+            losses.append(loss.item())
+        check_finite("M", self._iteration, idm_loss=float(np.mean(losses)))
+        self.idm.eval()
+        stats = {"idm_loss": float(np.mean(losses))}
+        if self._idm_holdout_data is not None:
+            h_obs, h_acts, h_next = self._idm_holdout_data
+            with th.no_grad():
+                pred = self.idm(h_obs, h_next).argmax(-1)
+            stats["idm_accuracy"] = float((pred == h_acts).float().mean())
+        return stats
+
+    @th.no_grad()
+    def _label_teacher(self) -> th.Tensor:
+        """Algorithm 1, line 8: predict the teacher's actions with M (sampled or argmax)."""
+        obs, next_obs = self._teacher
+        logits = self.idm(obs, next_obs)
+        if self.sample_labels:
+            return th.multinomial(F.softmax(logits, -1), 1, generator=self._th_gen).squeeze(-1)
+        return logits.argmax(-1)
+
+    def _behavioural_cloning(self, labels: th.Tensor) -> dict[str, float]:
+        """Algorithm 1, line 9: improve pi (and a subclass's generator) on the labels."""
+        obs, next_obs = self._teacher
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self._policy_optimizers())
+        bc_losses: list[float] = []
+        aux_stats: dict[str, list[float]] = {}
+        for _ in range(self.policy_gradient_steps):
+            idx = th.as_tensor(self._np_rng.integers(len(obs), size=self.batch_size),
+                               device=self.device)
+            logits = self.policy.logits(obs[idx])
+            loss = F.cross_entropy(logits, labels[idx])
+            bc_losses.append(loss.item())
+            aux, stats = self._policy_aux_loss(obs[idx], next_obs[idx], logits)
+            if aux is not None:
+                loss = loss + aux
+            for key, value in stats.items():
+                aux_stats.setdefault(key, []).append(value)
+            for opt in self._policy_optimizers():
+                opt.zero_grad()
+            loss.backward()
+            for opt in self._policy_optimizers():
+                opt.step()
+        self.policy.set_training_mode(False)
+        out = {"policy_loss": float(np.mean(bc_losses))}
+        out.update({k: float(np.mean(v)) for k, v in aux_stats.items()})
+        check_finite("pi", self._iteration, policy_loss=out["policy_loss"])
+        with th.no_grad():
+            agree = self.policy.logits(obs).argmax(-1) == labels
+        out["policy_label_agreement"] = float(agree.float().mean())
+        return out
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        with th.no_grad():
+            logits = self.policy.logits(self._flat(obs))
+            if self.stochastic_rollouts:
+                probs = F.softmax(logits, -1)
+                acts = th.multinomial(probs, 1, generator=self._th_gen).squeeze(-1)
+            else:
+                acts = logits.argmax(-1)
+        return acts.cpu().numpy()
+
+    def _collect_rollouts(
+        self, callback: BaseCallback, n_steps: int
+    ) -> tuple[bool, list[StudentTrajectory]]:
+        """Algorithm 1, lines 10-11: roll pi out; return the episodes completed meanwhile."""
+        assert self.env is not None and self._last_obs is not None
+        done_trajs: list[StudentTrajectory] = []
+        callback.on_rollout_start()
+        for _ in range(n_steps):
+            acts = self._act(self._last_obs)
+            new_obs, rewards, dones, infos = self.env.step(acts)
+            self.num_timesteps += self.env.num_envs
+            self._update_info_buffer(infos, dones)
+            next_obs = self._true_next_obs(new_obs, dones, infos)
+            for i in range(self.env.num_envs):
+                obs_list, act_list, ret = self._open[i]
+                obs_list.append(next_obs[i])
+                act_list.append(int(acts[i]))
+                ret += float(rewards[i])
+                if dones[i]:
+                    done_trajs.append(StudentTrajectory(
+                        obs=np.asarray(obs_list, dtype=np.float32),
+                        acts=np.asarray(act_list, dtype=np.int64), episode_return=ret,
+                    ))
+                    self._open[i] = ([new_obs[i]], [], 0.0)
+                else:
+                    self._open[i] = (obs_list, act_list, ret)
+            self._last_obs = new_obs
+            callback.update_locals(locals())
+            if not callback.on_step():
+                callback.on_rollout_end()
+                return False, done_trajs
+        callback.on_rollout_end()
+        return True, done_trajs
+
+    def _append_to_idm_data(self, trajectories: list[StudentTrajectory]) -> int:
+        """Algorithm 1, line 12: append the selected student transitions to I^s."""
+        masks = self._select_transitions(trajectories)
+        n = 0
+        for traj, mask in zip(trajectories, masks):
+            if mask.any():
+                self.idm_buffer.add(traj.obs[:-1][mask], traj.acts[mask], traj.obs[1:][mask])
+                n += int(mask.sum())
+        return n
+
+    def _check_ready(self) -> None:
+        if self.demonstrations is None:
+            raise ValueError(
+                "no demonstrations: pass demonstrations= to the constructor, to load(), or "
+                "call set_demonstrations() before learn()"
+            )
+        if self.env is None:
+            raise ValueError("no environment: pass env= to load() or call set_env() first")
+
+    def learn(
+        self: SelfLfO,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 1,
+        tb_log_name: str = "run",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfLfO:
+        """Train for ``total_timesteps`` environment steps (random phase and rollouts).
+
+        Args:
+            total_timesteps: environment steps to take, the random phase included.
+            callback: SB3 callback(s); called at every environment step.
+            log_interval: log every this many iterations.
+            tb_log_name: name of the tensorboard run.
+            reset_num_timesteps: start counting from zero (``False`` continues).
+            progress_bar: show a progress bar (needs ``tqdm`` and ``rich``).
+
+        Returns:
+            The trained model.
+        """
+        check_positive_int("total_timesteps", total_timesteps)
+        check_positive_int("log_interval", log_interval)
+        self._check_ready()
+        total_timesteps, callback = self._setup_learn(
+            total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
+        )
+        if reset_num_timesteps or not self._open:
+            self._open = []
+        callback.on_training_start(locals(), globals())
+        assert self.env is not None
+        keep_going = True
+        if len(self.idm_buffer) == 0:
+            n_random = self.n_random_steps or self.n_actions * 5000
+            remaining = total_timesteps - self.num_timesteps
+            if remaining < n_random:
+                raise ValueError(
+                    f"total_timesteps leaves {remaining} environment steps, fewer than the "
+                    f"random phase needs (n_random_steps={n_random})"
+                )
+            keep_going = self._collect_random(callback, n_random)
+        if not self._open:
+            self._open = [([o], [], 0.0) for o in np.asarray(self._last_obs)]
+        while keep_going:
+            self._iteration += 1
+            stats = self._fit_idm()  # line 7
+            labels = self._label_teacher()  # line 8
+            stats.update(self._behavioural_cloning(labels))  # line 9
+            remaining = total_timesteps - self.num_timesteps
+            if remaining > 0:
+                n_steps = min(self.n_steps, -(-remaining // self.env.num_envs))
+                keep_going, trajectories = self._collect_rollouts(callback, n_steps)  # 10-11
+                for traj in trajectories:
+                    self.replay_buffer.add(traj)
+                stats.update(self._after_rollouts(trajectories))
+                stats["appended_transitions"] = self._append_to_idm_data(trajectories)  # 12
+                stats["completed_episodes"] = len(trajectories)
+            else:
+                keep_going = False
+            if self._iteration % log_interval == 0 or not keep_going:
+                self._log(stats)
+        callback.on_training_end()
+        return self
+
+    def _log(self, stats: dict[str, float]) -> None:
+        elapsed = max((time.time_ns() - self.start_time) / 1e9, sys.float_info.epsilon)
+        self.logger.record("time/iterations", self._iteration, exclude="tensorboard")
+        self.logger.record("time/fps", int((self.num_timesteps - self._num_timesteps_at_start)
+                                           / elapsed))
+        self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        if len(self.ep_info_buffer) > 0:
+            self.logger.record("rollout/ep_rew_mean",
+                               safe_mean([ep["r"] for ep in self.ep_info_buffer]))
+            self.logger.record("rollout/ep_len_mean",
+                               safe_mean([ep["l"] for ep in self.ep_info_buffer]))
+        self.logger.record("train/idm_buffer_size", len(self.idm_buffer))
+        for key, value in stats.items():
+            self.logger.record(f"train/{key}", value)
+        self.logger.dump(step=self.num_timesteps)
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfLfO],
+        path: Any,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        demonstrations: Any = None,
+        **kwargs: Any,
+    ) -> SelfLfO:
+        """Load a saved model; pass ``env`` and ``demonstrations`` to continue training.
+
+        Args:
+            path: path of the saved zip.
+            env: environment to continue training on (spaces must match the saved ones).
+            device: torch device.
+            custom_objects: SB3's replacements for saved objects.
+            print_system_info: print the saving and the current system's versions.
+            force_reset: reset the environment before the next ``learn``.
+            demonstrations: demonstrations to continue training with.
+            **kwargs: attributes to override on the loaded model.
+        """
+        model = super().load(path, env=env, device=device, custom_objects=custom_objects,
+                             print_system_info=print_system_info, force_reset=force_reset,
+                             **kwargs)
+        if demonstrations is not None:
+            model.set_demonstrations(demonstrations)
+        return model
+
+
+def one_hot(actions: th.Tensor, n: int) -> th.Tensor:
+    """Float one-hot encoding of integer actions."""
+    return F.one_hot(actions.long(), n).float()
+
+

@@ -1,0 +1,242 @@
+"""Neural networks of the LfO family: inverse dynamics, forward model (generator), discriminator.
+
+Default sizes follow the SAIL paper (Section V-A). The paper's "self-attention" modules act on
+a sequence of length one: the softmax over a single key is always 1, so each module reduces to
+its value projection added to its input through a learned gate that starts at zero. We
+implement exactly that, under its honest name, :class:`GatedResidualLinear`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch as th
+from torch import nn
+from torch.nn.utils.rnn import pack_padded_sequence
+
+
+class GatedResidualLinear(nn.Module):
+    """``y = x + g * W x`` with a learned scalar gate ``g`` initialised at 0.
+
+    This is what a self-attention block over a sequence of length one computes (softmax of a
+    single score is 1, so attention returns the value projection ``W x``).
+
+    Args:
+        dim: input and output width.
+    """
+
+    def __init__(self, dim: int) -> None:
+        super().__init__()
+        self.linear = nn.Linear(dim, dim)
+        self.gate = nn.Parameter(th.zeros(1))
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        return x + self.gate * self.linear(x)
+
+
+def build_mlp(
+    in_dim: int,
+    net_arch: Sequence[int],
+    out_dim: int,
+    *,
+    activation_fn: type[nn.Module] = nn.ReLU,
+    gated_residual: bool = False,
+    layer_norm: bool = False,
+) -> nn.Sequential:
+    """An MLP ``in_dim -> net_arch... -> out_dim``.
+
+    Args:
+        in_dim: input width.
+        net_arch: hidden layer widths.
+        out_dim: output width.
+        activation_fn: activation class after each hidden layer.
+        gated_residual: add a :class:`GatedResidualLinear` after each hidden layer (the paper's
+            "self-attention" module).
+        layer_norm: add a ``LayerNorm`` after each hidden layer (the paper's M).
+    """
+    layers: list[nn.Module] = []
+    last = in_dim
+    for width in net_arch:
+        layers += [nn.Linear(last, width), activation_fn()]
+        if gated_residual:
+            layers.append(GatedResidualLinear(width))
+        if layer_norm:
+            layers.append(nn.LayerNorm(width))
+        last = width
+    layers.append(nn.Linear(last, out_dim))
+    return nn.Sequential(*layers)
+
+
+class Normalizer(nn.Module):
+    """Fixed per-feature standardisation ``(x - mean) / std``, stored in the state dict.
+
+    Statistics are set once from data (:meth:`fit`) and saved with the model, so a loaded model
+    predicts without the data it was fitted on.
+
+    Args:
+        dim: number of features.
+    """
+
+    mean: th.Tensor
+    std: th.Tensor
+    fitted: th.Tensor
+
+    def __init__(self, dim: int) -> None:
+        super().__init__()
+        self.register_buffer("mean", th.zeros(dim))
+        self.register_buffer("std", th.ones(dim))
+        self.register_buffer("fitted", th.zeros((), dtype=th.bool))
+
+    @th.no_grad()
+    def fit(self, data: np.ndarray | th.Tensor) -> None:
+        """Set the statistics from ``data`` of shape (N, dim); constant features get std 1."""
+        x = th.as_tensor(data, dtype=th.float32, device=self.mean.device)
+        std = x.std(dim=0, unbiased=False) if len(x) > 1 else th.ones_like(self.std)
+        self.mean.copy_(x.mean(dim=0))
+        self.std.copy_(th.where(std > 1e-6, std, th.ones_like(std)))
+        self.fitted.fill_(True)
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        return (x - self.mean) / self.std
+
+    def inverse(self, z: th.Tensor) -> th.Tensor:
+        """Undo the standardisation."""
+        return z * self.std + self.mean
+
+
+class InverseDynamicsModel(nn.Module):
+    """M(s_t, s_t+1): logits over the discrete actions that caused the transition.
+
+    The input is ``[s_t, s_t+1 - s_t]``, each part standardised with statistics of the random
+    interaction data (``input_mode="delta"``, the default), or ``[s_t, s_t+1]``
+    (``input_mode="concat"``).
+
+    Args:
+        obs_dim: flattened observation size.
+        n_actions: number of discrete actions.
+        net_arch: hidden layer widths (paper: two layers of 32).
+        activation_fn: activation class.
+        gated_residual: the paper's "self-attention" modules (see :class:`GatedResidualLinear`).
+        layer_norm: the paper's LayerNorm layers.
+        input_mode: ``"delta"`` or ``"concat"``.
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        n_actions: int,
+        *,
+        net_arch: Sequence[int] = (32, 32),
+        activation_fn: type[nn.Module] = nn.ReLU,
+        gated_residual: bool = True,
+        layer_norm: bool = True,
+        input_mode: str = "delta",
+    ) -> None:
+        super().__init__()
+        if input_mode not in ("delta", "concat"):
+            raise ValueError(f"input_mode must be 'delta' or 'concat', got {input_mode!r}")
+        self.input_mode = input_mode
+        self.obs_norm = Normalizer(obs_dim)
+        self.second_norm = Normalizer(obs_dim)
+        self.net = build_mlp(
+            2 * obs_dim, net_arch, n_actions, activation_fn=activation_fn,
+            gated_residual=gated_residual, layer_norm=layer_norm,
+        )
+
+    def _second(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        return next_obs - obs if self.input_mode == "delta" else next_obs
+
+    def fit_normalizers(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
+        """Set input statistics from (random-policy) transitions."""
+        o, n = th.as_tensor(obs, dtype=th.float32), th.as_tensor(next_obs, dtype=th.float32)
+        self.obs_norm.fit(o)
+        self.second_norm.fit(self._second(o, n))
+
+    def forward(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        x = th.cat([self.obs_norm(obs), self.second_norm(self._second(obs, next_obs))], dim=-1)
+        return self.net(x)
+
+
+class ForwardModel(nn.Module):
+    """The generator G(s_t, a) -> s_t+1: a forward dynamics model.
+
+    ``a`` is a vector over the discrete actions (a one-hot action, or the policy's
+    straight-through action). G predicts the standardised state change; :meth:`loss` is the MSE
+    in that standardised space (the paper writes its Eq. 2 as a cross-entropy, which is not
+    defined for real-valued states; MSE is its natural regression counterpart).
+
+    Args:
+        obs_dim: flattened observation size.
+        n_actions: number of discrete actions.
+        net_arch: hidden layer widths; ``None`` gives the paper's two layers of
+            ``2 * (obs_dim + 1)``.
+        activation_fn: activation class.
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        n_actions: int,
+        *,
+        net_arch: Sequence[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+    ) -> None:
+        super().__init__()
+        if net_arch is None:
+            net_arch = (2 * (obs_dim + 1),) * 2
+        self.obs_norm = Normalizer(obs_dim)
+        self.delta_norm = Normalizer(obs_dim)
+        self.net = build_mlp(obs_dim + n_actions, net_arch, obs_dim, activation_fn=activation_fn)
+
+    def fit_normalizers(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
+        """Set input and output statistics from (random-policy) transitions."""
+        self.obs_norm.fit(obs)
+        self.delta_norm.fit(np.asarray(next_obs) - np.asarray(obs))
+
+    def predict_delta(self, obs: th.Tensor, action: th.Tensor) -> th.Tensor:
+        """Standardised predicted change ``(s_t+1 - s_t - mean) / std``."""
+        return self.net(th.cat([self.obs_norm(obs), action], dim=-1))
+
+    def forward(self, obs: th.Tensor, action: th.Tensor) -> th.Tensor:
+        """Predicted next state, in observation units."""
+        return obs + self.delta_norm.inverse(self.predict_delta(obs, action))
+
+    def loss(self, obs: th.Tensor, action: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        """MSE between predicted and observed next states, in standardised delta space."""
+        target = self.delta_norm(next_obs - obs)
+        return ((self.predict_delta(obs, action) - target) ** 2).mean()
+
+
+class SequenceDiscriminator(nn.Module):
+    """D over state sequences: logit that a sequence comes from the teacher.
+
+    An LSTM (paper: 2 layers x 32, dropout 0.5) reads the standardised states; a linear head on
+    the last valid step's hidden state gives the logit. Padded steps are packed away, so padding
+    never reaches the LSTM nor the loss.
+
+    Args:
+        obs_dim: flattened observation size.
+        hidden_size: LSTM width.
+        num_layers: LSTM layers.
+        dropout: dropout between LSTM layers.
+    """
+
+    def __init__(
+        self, obs_dim: int, *, hidden_size: int = 32, num_layers: int = 2, dropout: float = 0.5
+    ) -> None:
+        super().__init__()
+        self.obs_norm = Normalizer(obs_dim)
+        self.lstm = nn.LSTM(
+            obs_dim, hidden_size, num_layers=num_layers, batch_first=True,
+            dropout=dropout if num_layers > 1 else 0.0,
+        )
+        self.head = nn.Linear(hidden_size, 1)
+
+    def forward(self, seqs: th.Tensor, lengths: th.Tensor) -> th.Tensor:
+        """Logits of shape (B,) for padded sequences (B, L, obs_dim) of the given lengths."""
+        packed = pack_padded_sequence(
+            self.obs_norm(seqs), lengths.cpu(), batch_first=True, enforce_sorted=False
+        )
+        _, (h_n, _) = self.lstm(packed)
+        return self.head(h_n[-1]).squeeze(-1)

@@ -1,0 +1,337 @@
+"""SAIL: Self-Supervised Adversarial Imitation Learning (Monteiro, Gavenski, Meneguzzi, Barros).
+
+SAIL is the LfO loop of :mod:`sail_sb3.common.lfo` (inverse dynamics M, label sampling,
+behavioural cloning, rollouts) plus two models:
+
+* a generator G(s_t, a) -> s_t+1, trained with MSE on the teacher's next states while fed pi's
+  action, so its loss back-propagates into pi (paper Eq. 2, Algorithm 1 line 9);
+* a sequence discriminator D (LSTM) that tells teacher state sequences from G's one-step
+  reconstructions of the student's; its adversarial loss (paper Eq. 1) flows through G into
+  pi, and it decides which student transitions are appended to I^s (Algorithm 1 line 12).
+
+Where this implementation departs from the paper's text (always with a switch):
+
+* G is also fitted on the agent's own transitions I^s with the actions actually taken
+  (``generator_on_interactions``). A teacher's next state is a function of its current state
+  alone, so a G trained only on ``(s_t, pi(s_t)) -> s_t+1`` can ignore its action input and pass
+  no useful gradient to pi; anchoring it on real actions makes it the forward dynamics model
+  the paper describes.
+* pi's action reaches G as a straight-through one-hot (``generator_action="straight_through"``:
+  forward pass one-hot of pi's greedy action, backward pass through softmax(pi)), so G always
+  sees the kind of input it was fitted on; ``"soft"`` feeds softmax(pi) itself.
+* The adversarial loss uses the non-saturating form ``-log D(G(...))`` of Eq. 1's
+  ``log(1 - D(G(...)))`` (same fixed point, usable gradients early on).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from torch.nn import functional as F
+
+from sail_sb3.common.buffers import StudentTrajectory
+from sail_sb3.common.lfo import (
+    LfOAlgorithm,
+    check_finite,
+    check_positive_int,
+    check_probability,
+    one_hot,
+)
+from sail_sb3.common.networks import ForwardModel, SequenceDiscriminator
+from sail_sb3.common.policies import LfOPolicy
+
+SelfSAIL = TypeVar("SelfSAIL", bound="SAIL")
+
+
+def pad_windows(windows: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Stack variable-length state windows into a zero-padded (B, L, d) array and lengths."""
+    lengths = np.array([len(w) for w in windows], dtype=np.int64)
+    out = np.zeros((len(windows), int(lengths.max()), windows[0].shape[-1]), dtype=np.float32)
+    for i, w in enumerate(windows):
+        out[i, : len(w)] = w
+    return out, lengths
+
+
+class SAIL(LfOAlgorithm):
+    """Self-Supervised Adversarial Imitation Learning from state-only demonstrations.
+
+    Args:
+        policy: policy class or name (``"MlpPolicy"``).
+        env: env id, gymnasium env or VecEnv (``Box`` observations, ``Discrete`` actions).
+        demonstrations: teacher demonstrations in any form
+            :func:`sail_sb3.demos.load_demonstrations` accepts (teacher actions are never read);
+            ``None`` for a model that only predicts.
+        learning_rate: learning rate of pi, G and D (paper: 5e-4).
+        idm_learning_rate: learning rate of M (paper: 5e-3).
+        generator_loss: back-propagate G's loss into pi (Eq. 2 into pi); ``False`` still trains
+            G, without gradient into pi.
+        adversarial_loss: back-propagate D's adversarial loss (Eq. 1) through G into pi.
+        discriminator_filter: append to I^s only the student transitions whose sequence D
+            judges "teacher" (line 12); ``False`` appends every student transition.
+        filter_threshold: D's teacher probability at or above which a window is appended.
+        generator_coef: weight of G's loss in pi's update.
+        adversarial_coef: weight of the adversarial loss in pi's update.
+        generator_action: how pi's action enters G: ``"straight_through"`` or ``"soft"``.
+        generator_on_interactions: also fit G on I^s with the actions actually taken.
+        generator_net_arch: G's hidden widths (``None``: the paper's two of ``2(|s|+1)``).
+        disc_hidden_size: D's LSTM width (paper: 32).
+        disc_layers: D's LSTM layers (paper: 2).
+        disc_dropout: D's dropout between LSTM layers (paper: 0.5).
+        disc_batch_size: teacher and student sequences per D minibatch (paper: 8).
+        disc_seq_len: transitions per D sequence window.
+        disc_gradient_steps: D (and adversarial) updates per iteration.
+        **kwargs: the shared LfO arguments of :class:`sail_sb3.common.lfo.LfOAlgorithm`
+            (``n_random_steps``, ``n_steps``, ``batch_size``, ``idm_batch_size``,
+            ``policy_gradient_steps``, ``idm_gradient_steps``, ``sample_labels``,
+            ``stochastic_rollouts``, buffer sizes, ``policy_kwargs``, ``seed``, ``device``, ...).
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LfOPolicy}
+
+    def __init__(
+        self,
+        policy: str | type[LfOPolicy],
+        env: GymEnv | str | None,
+        demonstrations: Any = None,
+        *,
+        learning_rate: float | Schedule = 5e-4,
+        idm_learning_rate: float = 5e-3,
+        generator_loss: bool = True,
+        adversarial_loss: bool = True,
+        discriminator_filter: bool = True,
+        filter_threshold: float = 0.5,
+        generator_coef: float = 1.0,
+        adversarial_coef: float = 0.1,
+        generator_action: str = "straight_through",
+        generator_on_interactions: bool = True,
+        generator_net_arch: Sequence[int] | None = None,
+        disc_hidden_size: int = 32,
+        disc_layers: int = 2,
+        disc_dropout: float = 0.5,
+        disc_batch_size: int = 8,
+        disc_seq_len: int = 32,
+        disc_gradient_steps: int = 10,
+        _init_setup_model: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        if generator_action not in ("straight_through", "soft"):
+            raise ValueError(
+                f"generator_action must be 'straight_through' or 'soft', got {generator_action!r}"
+            )
+        self.generator_loss = bool(generator_loss)
+        self.adversarial_loss = bool(adversarial_loss)
+        self.discriminator_filter = bool(discriminator_filter)
+        self.filter_threshold = check_probability("filter_threshold", filter_threshold)
+        self.generator_coef = float(generator_coef)
+        self.adversarial_coef = float(adversarial_coef)
+        self.generator_action = generator_action
+        self.generator_on_interactions = bool(generator_on_interactions)
+        self.generator_net_arch = (
+            None if generator_net_arch is None
+            else [check_positive_int("generator_net_arch width", w) for w in generator_net_arch]
+        )
+        self.disc_hidden_size = check_positive_int("disc_hidden_size", disc_hidden_size)
+        self.disc_layers = check_positive_int("disc_layers", disc_layers)
+        self.disc_dropout = check_probability("disc_dropout", disc_dropout)
+        self.disc_batch_size = check_positive_int("disc_batch_size", disc_batch_size)
+        self.disc_seq_len = check_positive_int("disc_seq_len", disc_seq_len)
+        self.disc_gradient_steps = check_positive_int("disc_gradient_steps", disc_gradient_steps)
+        super().__init__(
+            policy, env, demonstrations, learning_rate=learning_rate,
+            idm_learning_rate=idm_learning_rate, _init_setup_model=_init_setup_model, **kwargs,
+        )
+
+    # ------------------------------------------------------------------ set-up
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        lr = self.lr_schedule(1.0)
+        self.generator = ForwardModel(
+            self.obs_dim, self.n_actions, net_arch=self.generator_net_arch
+        ).to(self.device)
+        self.generator_optimizer = th.optim.Adam(self.generator.parameters(), lr=lr)
+        self.discriminator = SequenceDiscriminator(
+            self.obs_dim, hidden_size=self.disc_hidden_size, num_layers=self.disc_layers,
+            dropout=self.disc_dropout,
+        ).to(self.device)
+        self.discriminator_optimizer = th.optim.Adam(self.discriminator.parameters(), lr=lr)
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        names, variables = super()._get_torch_save_params()
+        return [*names, "generator", "generator_optimizer", "discriminator",
+                "discriminator_optimizer"], variables
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_teacher_trajs"]
+
+    def _on_demonstrations_set(self) -> None:
+        assert self.demonstrations is not None
+        self._teacher_trajs = [o.reshape(len(o), -1) for o in self.demonstrations.observations]
+        if not bool(self.discriminator.obs_norm.fitted):
+            self.discriminator.obs_norm.fit(np.concatenate(self._teacher_trajs))
+
+    def _on_random_data(self, obs: np.ndarray, acts: np.ndarray, next_obs: np.ndarray) -> None:
+        if not bool(self.generator.obs_norm.fitted):
+            self.generator.fit_normalizers(obs.reshape(len(obs), -1),
+                                           next_obs.reshape(len(obs), -1))
+
+    def _policy_optimizers(self) -> list[th.optim.Optimizer]:
+        return [self.policy.optimizer, self.generator_optimizer]
+
+    # ------------------------------------------------------------- generator G
+    def action_input(self, logits: th.Tensor) -> th.Tensor:
+        """pi's action as G's input: straight-through one-hot or soft probabilities."""
+        probs = F.softmax(logits, dim=-1)
+        if self.generator_action == "soft":
+            return probs
+        hard = one_hot(probs.argmax(-1), self.n_actions)
+        return hard + probs - probs.detach()
+
+    def generator_policy_loss(self, obs: th.Tensor, next_obs: th.Tensor,
+                              logits: th.Tensor | None = None) -> th.Tensor:
+        """Eq. 2 on teacher pairs: MSE of G(s_t, pi(s_t)) against the teacher's s_t+1.
+
+        The gradient reaches pi only when ``generator_loss`` is on.
+        """
+        if logits is None:
+            logits = self.policy.logits(obs)
+        action = self.action_input(logits)
+        if not self.generator_loss:
+            action = action.detach()
+        return self.generator.loss(obs, action, next_obs)
+
+    def _policy_aux_loss(
+        self, obs: th.Tensor, next_obs: th.Tensor, logits: th.Tensor
+    ) -> tuple[th.Tensor | None, dict[str, float]]:
+        # Algorithm 1 line 9: pi and G improve together; Eq. 2's loss flows into pi.
+        g_loss = self.generator_policy_loss(obs, next_obs, logits)
+        loss = self.generator_coef * g_loss
+        stats = {"generator_loss": g_loss.item()}
+        if self.generator_on_interactions:
+            i_obs, i_acts, i_next = self.idm_buffer.sample(self.batch_size, self._np_rng)
+            act = one_hot(th.as_tensor(i_acts, device=self.device), self.n_actions)
+            g_int = self.generator.loss(self._flat(i_obs), act, self._flat(i_next))
+            loss = loss + g_int
+            stats["generator_interaction_loss"] = g_int.item()
+        check_finite("G", self._iteration, generator_loss=stats["generator_loss"])
+        return loss, stats
+
+    # --------------------------------------------------------- discriminator D
+    def _teacher_windows(self, n: int) -> list[np.ndarray]:
+        out = []
+        for i in self._np_rng.integers(len(self._teacher_trajs), size=n):
+            traj = self._teacher_trajs[i]
+            start = self._np_rng.integers(max(1, len(traj) - self.disc_seq_len))
+            out.append(traj[start : start + self.disc_seq_len + 1])
+        return out
+
+    def _student_windows(self, n: int) -> list[np.ndarray]:
+        out = []
+        for traj in self.replay_buffer.sample(n, self._np_rng):
+            obs = traj.obs.reshape(len(traj.obs), -1)
+            start = self._np_rng.integers(max(1, len(obs) - self.disc_seq_len))
+            out.append(obs[start : start + self.disc_seq_len + 1])
+        return out
+
+    def reconstruct(self, windows: Sequence[np.ndarray]) -> tuple[th.Tensor, th.Tensor]:
+        """G's one-step reconstructions along student state windows: ``[s_0, G(s_0, pi(s_0)),
+        ..., G(s_L-1, pi(s_L-1))]``, padded, with lengths. Differentiable in pi and G."""
+        states, lengths = pad_windows(windows)
+        s = th.as_tensor(states, device=self.device)
+        b, length, d = s.shape
+        prev = s[:, :-1].reshape(-1, d)
+        pred = self.generator(prev, self.action_input(self.policy.logits(prev)))
+        recon = th.cat([s[:, :1], pred.reshape(b, length - 1, d)], dim=1)
+        return recon, th.as_tensor(lengths)
+
+    def _teacher_batch(self) -> tuple[th.Tensor, th.Tensor]:
+        states, lengths = pad_windows(self._teacher_windows(self.disc_batch_size))
+        return th.as_tensor(states, device=self.device), th.as_tensor(lengths)
+
+    def discriminator_step(self) -> dict[str, float]:
+        """One D update on a few teacher and student sequences (Eq. 1, max over D).
+
+        pi and G receive no gradient from it.
+        """
+        t_seq, t_len = self._teacher_batch()
+        with th.no_grad():
+            s_seq, s_len = self.reconstruct(self._student_windows(self.disc_batch_size))
+        self.discriminator.train()
+        logits_t = self.discriminator(t_seq, t_len)
+        logits_s = self.discriminator(s_seq, s_len)
+        loss = F.binary_cross_entropy_with_logits(logits_t, th.ones_like(logits_t)) + \
+            F.binary_cross_entropy_with_logits(logits_s, th.zeros_like(logits_s))
+        self.discriminator_optimizer.zero_grad()
+        loss.backward()
+        self.discriminator_optimizer.step()
+        acc = 0.5 * ((logits_t > 0).float().mean() + (logits_s <= 0).float().mean())
+        return {"discriminator_loss": loss.item(), "discriminator_accuracy": acc.item()}
+
+    def adversarial_policy_loss(self, windows: Sequence[np.ndarray]) -> th.Tensor:
+        """Eq. 1, min over pi and G: ``-log D(G(r', pi(r')))`` on student windows."""
+        self.discriminator.eval()
+        recon, lengths = self.reconstruct(windows)
+        logits = self.discriminator(recon, lengths)
+        return F.binary_cross_entropy_with_logits(logits, th.ones_like(logits))
+
+    def _after_rollouts(self, trajectories: list[StudentTrajectory]) -> dict[str, float]:
+        if len(self.replay_buffer) == 0:
+            return {}
+        stats: dict[str, list[float]] = {}
+        self.policy.set_training_mode(True)
+        for _ in range(self.disc_gradient_steps):
+            for key, value in self.discriminator_step().items():
+                stats.setdefault(key, []).append(value)
+            if self.adversarial_loss:
+                adv = self.adversarial_coef * self.adversarial_policy_loss(
+                    self._student_windows(self.disc_batch_size)
+                )
+                for opt in self._policy_optimizers():
+                    opt.zero_grad()
+                adv.backward()
+                for opt in self._policy_optimizers():
+                    opt.step()
+                stats.setdefault("adversarial_loss", []).append(adv.item())
+        self.policy.set_training_mode(False)
+        out = {k: float(np.mean(v)) for k, v in stats.items()}
+        check_finite("D", self._iteration, discriminator_loss=out["discriminator_loss"])
+        return out
+
+    @th.no_grad()
+    def teacher_probability(self, trajectory: StudentTrajectory) -> np.ndarray:
+        """D's (eval mode) teacher probability for each transition of a student trajectory.
+
+        The trajectory is cut into consecutive windows of ``disc_seq_len`` transitions; every
+        transition gets the probability of its window's G-reconstructed sequence.
+        """
+        obs = trajectory.obs.reshape(len(trajectory.obs), -1)
+        starts = range(0, len(trajectory), self.disc_seq_len)
+        windows = [obs[k : k + self.disc_seq_len + 1] for k in starts]
+        self.discriminator.eval()
+        recon, lengths = self.reconstruct(windows)
+        probs = th.sigmoid(self.discriminator(recon, lengths)).cpu().numpy()
+        return np.repeat(probs, lengths.numpy() - 1)
+
+    def _select_transitions(self, trajectories: list[StudentTrajectory]) -> list[np.ndarray]:
+        # Algorithm 1 line 12: keep what D could not tell from the teacher.
+        if not self.discriminator_filter:
+            return super()._select_transitions(trajectories)
+        return [self.teacher_probability(t) >= self.filter_threshold for t in trajectories]
+
+    def learn(
+        self: SelfSAIL,
+        total_timesteps: int,
+        callback: Any = None,
+        log_interval: int = 1,
+        tb_log_name: str = "SAIL",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfSAIL:
+        """Train SAIL for ``total_timesteps`` environment steps (see
+        :meth:`sail_sb3.common.lfo.LfOAlgorithm.learn`)."""
+        return super().learn(total_timesteps, callback, log_interval, tb_log_name,
+                             reset_num_timesteps, progress_bar)
