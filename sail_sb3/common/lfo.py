@@ -139,13 +139,15 @@ class LfOAlgorithm(BaseAlgorithm):
             raise ValueError(
                 f"unknown policy {policy!r}; known: {sorted(self.policy_aliases)}"
             )
+        if hasattr(env, "observation_space"):  # fail before SB3's own, vaguer checks
+            self._check_spaces(env.observation_space, env.action_space)  # type: ignore[union-attr]
         super().__init__(
             policy=policy, env=env, learning_rate=learning_rate, policy_kwargs=policy_kwargs,
             stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
             verbose=verbose, device=device, support_multi_env=True, seed=seed,
             supported_action_spaces=None,
         )
-        if self.observation_space is not None:  # None while SB3's load() rebuilds the model
+        if getattr(self, "observation_space", None) is not None:  # unset while load() rebuilds
             self._check_spaces(self.observation_space, self.action_space)
         self.idm_learning_rate = float(idm_learning_rate)
         if n_random_steps is not None:
