@@ -512,6 +512,7 @@ class LfOAlgorithm(BaseAlgorithm):
         return self
 
     def _log(self, stats: dict[str, float]) -> None:
+        self.last_train_stats = {**getattr(self, "last_train_stats", {}), **stats}
         elapsed = max((time.time_ns() - self.start_time) / 1e9, sys.float_info.epsilon)
         self.logger.record("time/iterations", self._iteration, exclude="tensorboard")
         self.logger.record("time/fps", int((self.num_timesteps - self._num_timesteps_at_start)
