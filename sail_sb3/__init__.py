@@ -11,14 +11,18 @@ from typing import TYPE_CHECKING, Any
 from sail_sb3.version import __version__
 
 if TYPE_CHECKING:
+    from sail_sb3.bco import BCO
+    from sail_sb3.iupe import IUPE
     from sail_sb3.sail import SAIL
 
-__all__ = ["SAIL", "__version__"]
+__all__ = ["BCO", "IUPE", "SAIL", "__version__"]
+
+_ALGORITHMS = {"SAIL": "sail_sb3.sail", "BCO": "sail_sb3.bco", "IUPE": "sail_sb3.iupe"}
 
 
 def __getattr__(name: str) -> Any:
-    if name == "SAIL":
-        from sail_sb3.sail import SAIL
+    if name in _ALGORITHMS:
+        import importlib
 
-        return SAIL
+        return getattr(importlib.import_module(_ALGORITHMS[name]), name)
     raise AttributeError(f"module 'sail_sb3' has no attribute {name!r}")

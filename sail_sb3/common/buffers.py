@@ -59,11 +59,13 @@ class StudentTrajectory:
         obs: observations ``s_0 .. s_T``, shape (T+1, *obs_shape).
         acts: actions taken, shape (T,).
         episode_return: undiscounted return.
+        terminated: the episode ended in a terminal state (``False``: truncated).
     """
 
     obs: np.ndarray
     acts: np.ndarray
     episode_return: float
+    terminated: bool = False
 
     def __len__(self) -> int:
         return len(self.acts)

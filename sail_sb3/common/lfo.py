@@ -269,6 +269,10 @@ class LfOAlgorithm(BaseAlgorithm):
         """Hook: boolean mask per trajectory of the transitions appended to I^s (all)."""
         return [np.ones(len(t), dtype=bool) for t in trajectories]
 
+    def _wants_rollouts(self) -> bool:
+        """Hook: whether the loop rolls pi out after training (BCO(0) does not)."""
+        return True
+
     def _policy_optimizers(self) -> list[th.optim.Optimizer]:
         """Optimizers stepped by the policy update (subclasses add their generator's)."""
         return [self.policy.optimizer]
@@ -415,6 +419,7 @@ class LfOAlgorithm(BaseAlgorithm):
                     done_trajs.append(StudentTrajectory(
                         obs=np.asarray(obs_list, dtype=np.float32),
                         acts=np.asarray(act_list, dtype=np.int64), episode_return=ret,
+                        terminated=not infos[i].get("TimeLimit.truncated", False),
                     ))
                     self._open[i] = ([new_obs[i]], [], 0.0)
                 else:
@@ -496,7 +501,7 @@ class LfOAlgorithm(BaseAlgorithm):
             labels = self._label_teacher()  # line 8
             stats.update(self._behavioural_cloning(labels))  # line 9
             remaining = total_timesteps - self.num_timesteps
-            if remaining > 0:
+            if remaining > 0 and self._wants_rollouts():
                 n_steps = min(self.n_steps, -(-remaining // self.env.num_envs))
                 keep_going, trajectories = self._collect_rollouts(callback, n_steps)  # 10-11
                 for traj in trajectories:
