@@ -317,15 +317,15 @@ def known_algorithms() -> dict[str, type[Any]]:
     """Algorithm classes ``evaluate --algo`` can load, by lower-case name.
 
     Returns:
-        ``ppo``, ``dqn`` and ``a2c`` from Stable-Baselines3, plus ``sail`` and ``bco`` when
-        ``sail_sb3`` exports classes of those names.
+        ``ppo``, ``dqn`` and ``a2c`` from Stable-Baselines3, plus ``sail_sb3``'s ``sail``,
+        ``bco`` and ``iupe``.
     """
     from stable_baselines3 import A2C, DQN, PPO
 
     import sail_sb3
 
     algos: dict[str, type[Any]] = {"ppo": PPO, "dqn": DQN, "a2c": A2C}
-    for name in ("sail", "bco"):
+    for name in ("sail", "bco", "iupe"):
         cls = getattr(sail_sb3, name.upper(), None)
         if isinstance(cls, type):
             algos[name] = cls
@@ -453,21 +453,80 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------------------------
+# train
+# --------------------------------------------------------------------------------------------
+
+LFO_ALGOS = ("sail", "bco", "iupe")
+
+
+def _add_train(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "train",
+        parents=[_env_parent()],
+        formatter_class=_HelpFormatter,
+        help="train an LfO algorithm (SAIL by default) on saved demonstrations",
+        description="Train SAIL (or BCO / IUPE) on ENV from the observations of saved "
+        "demonstrations (any form sail_sb3.demos.load_demonstrations accepts: an .npz file or "
+        "a directory in imitation's format) and save the model as an SB3 zip.",
+    )
+    parser.add_argument("--demos", type=Path, required=True, metavar="PATH",
+                        help="demonstrations: .npz file or imitation dataset directory")
+    parser.add_argument("--timesteps", type=_positive_int, required=True, metavar="N",
+                        help="environment steps to train for (random phase included)")
+    parser.add_argument("--out", type=Path, required=True, metavar="MODEL",
+                        help="where to save the trained model (SB3 zip)")
+    parser.add_argument("--algo", choices=LFO_ALGOS, default="sail",
+                        help="algorithm to train")
+    parser.add_argument("--seed", type=_non_negative_int, default=0, metavar="S",
+                        help="training seed (every random source)")
+    parser.add_argument("--n-envs", type=_positive_int, default=1, metavar="K",
+                        help="parallel environments for the rollouts (DummyVecEnv)")
+    parser.add_argument("--kwargs", default="{}", metavar="JSON",
+                        help='extra constructor arguments as JSON, e.g. \'{"n_steps": 1024}\'')
+    parser.add_argument("--verbose", type=_non_negative_int, default=0, metavar="V",
+                        help="SB3 verbosity: 0 silent, 1 training logs")
+    parser.set_defaults(func=_cmd_train)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from sail_sb3.common.compat import resolve_env_id
+
+    env_id = _check_env(args.env)
+    try:
+        kwargs = json.loads(args.kwargs)
+    except json.JSONDecodeError as exc:
+        raise CLIError(f"--kwargs is not valid JSON: {exc}") from None
+    if not isinstance(kwargs, dict):
+        raise CLIError("--kwargs must be a JSON object")
+    if not args.demos.exists():
+        raise FileNotFoundError(f"demonstrations not found: {args.demos}")
+    cls = known_algorithms()[args.algo]
+    env = make_vec_env(resolve_env_id(env_id), n_envs=args.n_envs, seed=args.seed)
+    model = cls("MlpPolicy", env, demonstrations=args.demos, seed=args.seed,
+                verbose=args.verbose, **kwargs)
+    model.learn(args.timesteps, progress_bar=True)
+    model.save(args.out)
+    print(f"saved {args.algo} model trained for {model.num_timesteps} env steps to {args.out}")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
 # Parser and entry point
 # --------------------------------------------------------------------------------------------
 
 #: Functions adding one subcommand each to the ``sail-sb3`` parser. Each calls
 #: ``subparsers.add_parser(...)``, adds its options and ``set_defaults(func=...)`` with a
 #: function ``(argparse.Namespace) -> int`` (the exit code).
-COMMANDS: list[Callable[[Any], None]] = [_add_teacher, _add_collect, _add_evaluate]
+COMMANDS: list[Callable[[Any], None]] = [_add_teacher, _add_collect, _add_evaluate, _add_train]
 
 
 def register_commands(subparsers: Any) -> None:
     """Add every subcommand to ``subparsers`` (from ``ArgumentParser.add_subparsers``).
 
-    This is the one place where commands are registered. The ``train`` command (training an LfO
-    algorithm on saved demonstrations) goes here: write ``_add_train(subparsers)`` following
-    :func:`_add_collect` and append it to :data:`COMMANDS`.
+    This is the one place where commands are registered: a new command is a function like
+    :func:`_add_collect` appended to :data:`COMMANDS`.
 
     Args:
         subparsers: the action returned by ``ArgumentParser.add_subparsers``.

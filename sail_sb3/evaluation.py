@@ -88,12 +88,34 @@ class RandomPolicy:
         return np.array([self.action_space.sample() for _ in range(n)]), None
 
 
+class EpisodeSeeds(gym.Wrapper):
+    """Reset episode ``k`` of this env with seed ``first + k * stride``, whatever reset is given.
+
+    Args:
+        env: the environment.
+        first: seed of the first episode.
+        stride: seed increment between consecutive episodes.
+    """
+
+    def __init__(self, env: gym.Env, first: int, stride: int = 1) -> None:
+        super().__init__(env)
+        self._next, self._stride = first, stride
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        seed, self._next = self._next, self._next + self._stride
+        self.env.action_space.seed(seed)
+        return self.env.reset(seed=seed, options=options)
+
+
 def make_eval_env(env_id: str, n_envs: int = 1, seed: int = EVAL_SEED) -> VecEnv:
-    """A seeded ``DummyVecEnv`` for evaluation (seeds ``seed, seed+1, ...`` per sub-env)."""
+    """A ``DummyVecEnv`` whose sub-env ``j`` resets with seeds ``seed + j``, ``seed + j + n_envs``,
+    ... so with one env, episode ``i`` is seeded ``seed + i``."""
     env_id = resolve_env_id(env_id)
-    venv = DummyVecEnv([lambda: gym.make(env_id) for _ in range(n_envs)])
-    venv.seed(seed)
-    return venv
+
+    def make(j: int) -> Any:
+        return lambda: EpisodeSeeds(gym.make(env_id), seed + j, n_envs)
+
+    return DummyVecEnv([make(j) for j in range(n_envs)])
 
 
 def evaluate(

@@ -102,6 +102,9 @@ def test_saved_zip_loads_with_weights_only(tmp_path, walk_demos):
         data = json.loads(zf.read("data"))
     # demonstrations and buffers are not in the checkpoint
     assert not {"demonstrations", "idm_buffer", "replay_buffer"} & set(data)
+    # nothing numpy-pickled (it would not load across numpy 1 and 2); spaces stored plainly
+    assert "_last_obs" not in data and data["spaces"]["action_space"] == {
+        "type": "Discrete", "n": 3, "start": 0}
 
 
 def test_load_with_demos_continues_training(tmp_path, walk_demos):

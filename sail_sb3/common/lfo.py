@@ -16,9 +16,13 @@ terms of the policy update), :meth:`_after_rollouts` (e.g. a discriminator updat
 
 from __future__ import annotations
 
+import json
+import os
 import sys
 import time
+import zipfile
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -33,7 +37,7 @@ from torch.nn import functional as F
 
 from sail_sb3.common.buffers import StudentTrajectory, TrajectoryBuffer, TransitionBuffer
 from sail_sb3.common.networks import InverseDynamicsModel
-from sail_sb3.common.policies import LfOPolicy
+from sail_sb3.common.policies import LfOPolicy, space_from_dict, space_to_dict
 from sail_sb3.demos import StateDemonstrations, load_demonstrations
 
 SelfLfO = TypeVar("SelfLfO", bound="LfOAlgorithm")
@@ -221,10 +225,18 @@ class LfOAlgorithm(BaseAlgorithm):
         self._open: list[tuple[list[np.ndarray], list[int], float]] = []
 
     def _excluded_save_params(self) -> list[str]:
+        # Nothing numpy-pickled is saved, so a zip loads under numpy 1 and 2 alike.
         return [
             *super()._excluded_save_params(), "demonstrations", "idm_buffer", "replay_buffer",
-            "_idm_holdout_data", "_open", "_np_rng", "_th_gen", "_teacher",
+            "_idm_holdout_data", "_open", "_np_rng", "_th_gen", "_teacher", "_last_obs",
+            "_last_episode_starts", "_last_original_obs",
         ]
+
+    def save(self, path: Any, exclude: Any = None, include: Any = None) -> None:
+        """Save to SB3's zip; the spaces are also stored as plain values (see :meth:`load`)."""
+        self.spaces = {"observation_space": space_to_dict(self.observation_space),
+                       "action_space": space_to_dict(self.action_space)}
+        super().save(path, exclude=exclude, include=include)
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "policy.optimizer", "idm", "idm_optimizer"], []
@@ -558,12 +570,34 @@ class LfOAlgorithm(BaseAlgorithm):
             demonstrations: demonstrations to continue training with.
             **kwargs: attributes to override on the loaded model.
         """
+        custom_objects = {**_plain_objects(path), **(custom_objects or {})}
         model = super().load(path, env=env, device=device, custom_objects=custom_objects,
                              print_system_info=print_system_info, force_reset=force_reset,
                              **kwargs)
         if demonstrations is not None:
             model.set_demonstrations(demonstrations)
         return model
+
+
+def _plain_objects(path: Any) -> dict[str, Any]:
+    """Spaces of a saved zip rebuilt from their plain copy, instead of unpickling them (pickles
+    of numpy arrays do not load across numpy 1 and 2); the schedule is rebuilt on load."""
+    if not isinstance(path, (str, os.PathLike)):
+        return {}
+    p = Path(path)
+    if not p.is_file() and p.with_name(p.name + ".zip").is_file():
+        p = p.with_name(p.name + ".zip")
+    try:
+        with zipfile.ZipFile(p) as archive:
+            data = json.loads(archive.read("data"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return {}  # SB3's load reports what is wrong with the file
+    plain = data.get("spaces")
+    if not isinstance(plain, dict):
+        return {}
+    return {"observation_space": space_from_dict(plain["observation_space"]),
+            "action_space": space_from_dict(plain["action_space"]),
+            "lr_schedule": lambda _: 0.0}
 
 
 def one_hot(actions: th.Tensor, n: int) -> th.Tensor:

@@ -31,21 +31,25 @@ ACTIVATIONS: dict[str, type[nn.Module]] = {
 }
 
 
-def _space_to_dict(space: spaces.Space) -> dict[str, Any]:
+def space_to_dict(space: spaces.Space) -> dict[str, Any]:
+    """A ``Box`` or ``Discrete`` space as plain values (no pickling, numpy-version free)."""
     if isinstance(space, spaces.Box):
-        return {"type": "Box", "low": th.as_tensor(space.low), "high": th.as_tensor(space.high),
+        return {"type": "Box", "low": space.low.tolist(), "high": space.high.tolist(),
                 "dtype": str(space.dtype)}
     if isinstance(space, spaces.Discrete):
         return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
     raise TypeError(f"cannot serialise space {space}")
 
 
-def _space_from_dict(d: dict[str, Any]) -> spaces.Space:
+def space_from_dict(d: dict[str, Any]) -> spaces.Space:
+    """Inverse of :func:`space_to_dict`."""
     if d["type"] == "Box":
-        return spaces.Box(low=d["low"].numpy(), high=d["high"].numpy(), dtype=np.dtype(d["dtype"]))
+        dtype = np.dtype(d["dtype"])
+        return spaces.Box(low=np.array(d["low"], dtype=dtype), high=np.array(d["high"], dtype=dtype),
+                          dtype=dtype)
     if d["type"] == "Discrete":
         return spaces.Discrete(d["n"], start=d["start"])
-    raise ValueError(f"unknown space type {d['type']!r} in policy file")
+    raise ValueError(f"unknown space type {d['type']!r}")
 
 
 class LfOPolicy(BasePolicy):
@@ -122,8 +126,8 @@ class LfOPolicy(BasePolicy):
     def save(self, path: str | os.PathLike[str]) -> None:
         """Save weights and constructor arguments as tensors and plain values only."""
         data = {
-            "observation_space": _space_to_dict(self.observation_space),
-            "action_space": _space_to_dict(self.action_space),
+            "observation_space": space_to_dict(self.observation_space),
+            "action_space": space_to_dict(self.action_space),
             "net_arch": list(self.net_arch),
             "activation_fn": self.activation_fn.__name__,
             "gated_residual": bool(self.gated_residual),
@@ -142,7 +146,7 @@ class LfOPolicy(BasePolicy):
             raise ValueError(f"{os.fspath(path)!r} is not a sail_sb3 policy file")
         d = saved["data"]
         policy = cls(
-            _space_from_dict(d["observation_space"]), _space_from_dict(d["action_space"]),
+            space_from_dict(d["observation_space"]), space_from_dict(d["action_space"]),
             net_arch=d["net_arch"], activation_fn=ACTIVATIONS[d["activation_fn"]],
             gated_residual=d["gated_residual"],
         )
