@@ -30,7 +30,8 @@ def train_bc(env_id: str, trajectories: list, seed: int, epochs: int) -> object:
 
     env = gym.make(resolve_env_id(env_id))
     trainer = bc.BC(
-        observation_space=env.observation_space, action_space=env.action_space,
+        observation_space=env.observation_space,
+        action_space=env.action_space,
         demonstrations=rollout.flatten_trajectories(trajectories),
         rng=np.random.default_rng(seed),
     )
@@ -39,8 +40,9 @@ def train_bc(env_id: str, trajectories: list, seed: int, epochs: int) -> object:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--env", default="CartPole-v1", help="environment id")
     parser.add_argument("--demos", type=int, default=10, help="teacher trajectories")
     parser.add_argument("--timesteps", type=int, default=30_000, help="SAIL env-step budget")
@@ -54,27 +56,43 @@ def main(argv: list[str] | None = None) -> None:
     print(f"teacher: {type(teacher).__name__}")
     trajectories = collect_trajectories(teacher, args.env, args.demos, seed=args.seed)
     print(f"{len(trajectories)} demonstrations, {sum(len(t) for t in trajectories)} transitions")
-    refs = (random_return(args.env, n_episodes=args.episodes),
-            evaluate(teacher, args.env, n_episodes=args.episodes))
+    refs = (
+        random_return(args.env, n_episodes=args.episodes),
+        evaluate(teacher, args.env, n_episodes=args.episodes),
+    )
 
     rows = []
     start = time.perf_counter()
     sail = SAIL("MlpPolicy", args.env, demonstrations=trajectories, seed=args.seed)
     sail.learn(args.timesteps, progress_bar=True)
-    rows.append(("SAIL (observations only)", time.perf_counter() - start,
-                 evaluate_performance(sail, args.env, teacher, n_episodes=args.episodes,
-                                      references=refs)))
+    rows.append(
+        (
+            "SAIL (observations only)",
+            time.perf_counter() - start,
+            evaluate_performance(
+                sail, args.env, teacher, n_episodes=args.episodes, references=refs
+            ),
+        )
+    )
     if imitation_available():
         start = time.perf_counter()
         bc_policy = train_bc(args.env, trajectories, args.seed, args.bc_epochs)
-        rows.append(("imitation BC (observations + actions)", time.perf_counter() - start,
-                     evaluate_performance(bc_policy, args.env, teacher,
-                                          n_episodes=args.episodes, references=refs)))
+        rows.append(
+            (
+                "imitation BC (observations + actions)",
+                time.perf_counter() - start,
+                evaluate_performance(
+                    bc_policy, args.env, teacher, n_episodes=args.episodes, references=refs
+                ),
+            )
+        )
     else:
         print("imitation is not installed: BC skipped (pip install 'sail-sb3[imitation]')")
 
-    print(f"\n{args.env}: random {refs[0].mean_return:.1f}, teacher {refs[1].mean_return:.1f} "
-          f"({args.episodes} held-out episodes)")
+    print(
+        f"\n{args.env}: random {refs[0].mean_return:.1f}, teacher {refs[1].mean_return:.1f} "
+        f"({args.episodes} held-out episodes)"
+    )
     print(f"{'method':40s} {'AER':>16s} {'P':>7s} {'train s':>8s}")
     for name, wall, res in rows:
         aer = f"{res.model.mean_return:.1f} +- {res.model.std_return:.1f}"

@@ -48,12 +48,15 @@ class Cell:
 
     @property
     def key(self) -> str:
-        return (f"{self.algo}|{self.variant}|{canonical_env_name(self.env)}|{self.teacher}|"
-                f"{self.n_demos}|{self.timesteps}|{self.seed}")
+        return (
+            f"{self.algo}|{self.variant}|{canonical_env_name(self.env)}|{self.teacher}|"
+            f"{self.n_demos}|{self.timesteps}|{self.seed}"
+        )
 
 
-def prepare(env: str, n_demos: int, teacher_kind: str, eval_episodes: int,
-            cache: Path) -> dict[str, Any]:
+def prepare(
+    env: str, n_demos: int, teacher_kind: str, eval_episodes: int, cache: Path
+) -> dict[str, Any]:
     """Teacher demonstrations (seeds 0..n-1) and the random/teacher references, cached."""
     cache.mkdir(parents=True, exist_ok=True)
     name = canonical_env_name(env)
@@ -66,8 +69,15 @@ def prepare(env: str, n_demos: int, teacher_kind: str, eval_episodes: int,
     if not ref_path.exists():
         rand = random_return(env, n_episodes=eval_episodes)
         teach = evaluate(teacher, env, n_episodes=eval_episodes)
-        ref_path.write_text(json.dumps({"random": rand.mean_return, "teacher": teach.mean_return,
-                                        "teacher_std": teach.std_return}))
+        ref_path.write_text(
+            json.dumps(
+                {
+                    "random": rand.mean_return,
+                    "teacher": teach.mean_return,
+                    "teacher_std": teach.std_return,
+                }
+            )
+        )
     refs = json.loads(ref_path.read_text())
     return {"demos": str(demo_path), **refs}
 
@@ -76,14 +86,18 @@ def _make_algo(cell: Cell, demos: Any) -> Any:
     import sail_sb3
 
     cls = getattr(sail_sb3, cell.algo.upper())
-    return cls("MlpPolicy", resolve_env_id(cell.env), demonstrations=demos, seed=cell.seed,
-               **dict(cell.kwargs))
+    return cls(
+        "MlpPolicy",
+        resolve_env_id(cell.env),
+        demonstrations=demos,
+        seed=cell.seed,
+        **dict(cell.kwargs),
+    )
 
 
 def run_cell(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
     """Train and evaluate one cell; returns its JSON record."""
     import torch
-
     from stable_baselines3.common.callbacks import BaseCallback
 
     torch.set_num_threads(1)
@@ -103,12 +117,18 @@ def run_cell(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
             if cell.curve_freq and self.num_timesteps // cell.curve_freq > len(curve):
                 start = time.perf_counter()
                 wall = start - self.t0 - self.eval_time
-                res = evaluate(self.model, cell.env, n_episodes=cell.curve_episodes,
-                               seed=CURVE_SEED)
+                res = evaluate(
+                    self.model, cell.env, n_episodes=cell.curve_episodes, seed=CURVE_SEED
+                )
                 self.eval_time += time.perf_counter() - start
-                curve.append({"timesteps": self.num_timesteps, "wall_s": round(wall, 2),
-                              "aer": res.mean_return,
-                              "p": performance(res.mean_return, rand, teach)})
+                curve.append(
+                    {
+                        "timesteps": self.num_timesteps,
+                        "wall_s": round(wall, 2),
+                        "aer": res.mean_return,
+                        "p": performance(res.mean_return, rand, teach),
+                    }
+                )
             return True
 
     model = _make_algo(cell, demos)
@@ -119,13 +139,21 @@ def run_cell(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
     res = evaluate(model, cell.env, n_episodes=cell.eval_episodes)
     stats = getattr(model, "last_train_stats", {})
     return {
-        "key": cell.key, **{k: v for k, v in dataclasses.asdict(cell).items() if k != "kwargs"},
+        "key": cell.key,
+        **{k: v for k, v in dataclasses.asdict(cell).items() if k != "kwargs"},
         "kwargs": dict(cell.kwargs),
-        "env_id": res.env_id, "aer": res.mean_return, "aer_std": res.std_return,
-        "p": performance(res.mean_return, rand, teach), "random_return": rand,
-        "teacher_return": teach, "env_steps": int(model.num_timesteps),
-        "train_wall_s": round(train_wall, 2), "iterations": getattr(model, "_iteration", None),
-        "final_stats": stats, "curve": curve, "versions": versions(),
+        "env_id": res.env_id,
+        "aer": res.mean_return,
+        "aer_std": res.std_return,
+        "p": performance(res.mean_return, rand, teach),
+        "random_return": rand,
+        "teacher_return": teach,
+        "env_steps": int(model.num_timesteps),
+        "train_wall_s": round(train_wall, 2),
+        "iterations": getattr(model, "_iteration", None),
+        "final_stats": stats,
+        "curve": curve,
+        "versions": versions(),
     }
 
 
@@ -141,8 +169,9 @@ def _worker(args: tuple[Cell, dict[str, Any]]) -> dict[str, Any]:
     return run_cell(*args)
 
 
-def run_cells(cells: Iterable[Cell], out: Path, *, workers: int = 1,
-              cache: Path | None = None) -> list[dict[str, Any]]:
+def run_cells(
+    cells: Iterable[Cell], out: Path, *, workers: int = 1, cache: Path | None = None
+) -> list[dict[str, Any]]:
     """Run the cells not yet in ``out`` (JSONL), ``workers`` processes at a time."""
     from concurrent.futures import ProcessPoolExecutor
 
@@ -151,8 +180,7 @@ def run_cells(cells: Iterable[Cell], out: Path, *, workers: int = 1,
     done = finished_keys(out)
     todo = [c for c in cells if c.key not in done]
     prepared = {
-        (c.env, c.n_demos, c.teacher): prepare(c.env, c.n_demos, c.teacher, c.eval_episodes,
-                                               cache)
+        (c.env, c.n_demos, c.teacher): prepare(c.env, c.n_demos, c.teacher, c.eval_episodes, cache)
         for c in todo
     }
     jobs = [(c, prepared[(c.env, c.n_demos, c.teacher)]) for c in todo]
@@ -162,8 +190,11 @@ def run_cells(cells: Iterable[Cell], out: Path, *, workers: int = 1,
         for record in pool.map(_worker, jobs):
             with out.open("a") as f:
                 f.write(json.dumps(record) + "\n")
-            print(f"{record['key']}: P={record['p']:.3f} AER={record['aer']:.1f} "
-                  f"steps={record['env_steps']} wall={record['train_wall_s']}s", flush=True)
+            print(
+                f"{record['key']}: P={record['p']:.3f} AER={record['aer']:.1f} "
+                f"steps={record['env_steps']} wall={record['train_wall_s']}s",
+                flush=True,
+            )
             records.append(record)
     return records
 
@@ -177,9 +208,13 @@ def summarize(
         key = (r["algo"], r["variant"], canonical_env_name(r["env"]), r["teacher"])
         groups.setdefault(key, []).append(r)
     return {
-        k: {"p_mean": float(np.mean([r["p"] for r in v])), "p_std": float(np.std([r["p"] for r in v])),
-            "aer_mean": float(np.mean([r["aer"] for r in v])), "n": len(v),
-            "wall_s": float(np.mean([r["train_wall_s"] for r in v]))}
+        k: {
+            "p_mean": float(np.mean([r["p"] for r in v])),
+            "p_std": float(np.std([r["p"] for r in v])),
+            "aer_mean": float(np.mean([r["aer"] for r in v])),
+            "n": len(v),
+            "wall_s": float(np.mean([r["train_wall_s"] for r in v])),
+        }
         for k, v in groups.items()
     }
 

@@ -21,49 +21,88 @@ from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells, summa
 from sail_sb3.common.compat import canonical_env_name, versions
 
 ENVS = ["CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander"]
-BUDGETS = {"CartPole-v1": 100_000, "MountainCar-v0": 100_000, "Acrobot-v1": 100_000,
-           "LunarLander": 200_000}
+BUDGETS = {
+    "CartPole-v1": 100_000,
+    "MountainCar-v0": 100_000,
+    "Acrobot-v1": 100_000,
+    "LunarLander": 200_000,
+}
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--envs", default=",".join(ENVS), help="comma-separated env ids")
     parser.add_argument("--seeds", type=int, default=5, help="number of seeds (0..n-1)")
     parser.add_argument("--demos", type=int, default=25, help="teacher trajectories")
-    parser.add_argument("--teacher", default="trained", choices=["trained", "scripted"],
-                        help="teacher kind the demonstrations come from")
-    parser.add_argument("--timesteps", type=int, default=None,
-                        help="env-step budget per run (default: per-env budget of the issue)")
+    parser.add_argument(
+        "--teacher",
+        default="trained",
+        choices=["trained", "scripted"],
+        help="teacher kind the demonstrations come from",
+    )
+    parser.add_argument(
+        "--timesteps",
+        type=int,
+        default=None,
+        help="env-step budget per run (default: per-env budget of the issue)",
+    )
     parser.add_argument("--episodes", type=int, default=100, help="evaluation episodes")
-    parser.add_argument("--curve-freq", type=int, default=10_000,
-                        help="evaluate a learning curve every this many env steps (0: off)")
-    parser.add_argument("--variant", default="default",
-                        help="name of the SAIL configuration (recorded with the results)")
+    parser.add_argument(
+        "--curve-freq",
+        type=int,
+        default=10_000,
+        help="evaluate a learning curve every this many env steps (0: off)",
+    )
+    parser.add_argument(
+        "--variant",
+        default="default",
+        help="name of the SAIL configuration (recorded with the results)",
+    )
     parser.add_argument("--kwargs", default="{}", help="JSON of SAIL constructor arguments")
     parser.add_argument("--workers", type=int, default=1, help="parallel processes")
-    parser.add_argument("--out", type=Path, default=RESULTS_DIR / "sail_quality.jsonl",
-                        help="JSONL results file")
+    parser.add_argument(
+        "--out", type=Path, default=RESULTS_DIR / "sail_quality.jsonl", help="JSONL results file"
+    )
     args = parser.parse_args(argv)
     kwargs = tuple(sorted(json.loads(args.kwargs).items()))
     envs = args.envs.split(",")
     cells = [
-        Cell(algo="sail", env=env, seed=seed, n_demos=args.demos,
-             timesteps=args.timesteps or BUDGETS[canonical_env_name(env)],
-             teacher=args.teacher, variant=args.variant, kwargs=kwargs,
-             eval_episodes=args.episodes, curve_freq=args.curve_freq)
-        for env in envs for seed in range(args.seeds)
+        Cell(
+            algo="sail",
+            env=env,
+            seed=seed,
+            n_demos=args.demos,
+            timesteps=args.timesteps or BUDGETS[canonical_env_name(env)],
+            teacher=args.teacher,
+            variant=args.variant,
+            kwargs=kwargs,
+            eval_episodes=args.episodes,
+            curve_freq=args.curve_freq,
+        )
+        for env in envs
+        for seed in range(args.seeds)
     ]
     run_cells(cells, args.out, workers=args.workers)
     records = [r for r in load_records(args.out) if r["n_demos"] == args.demos]
-    lines = ["| variant | env | teacher | runs | P mean | P std | AER | env steps | train s |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| variant | env | teacher | runs | P mean | P std | AER | env steps | train s |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for (_, variant, env, teacher), s in sorted(summarize(records).items()):
-        rs = [r for r in records if r["variant"] == variant and r["teacher"] == teacher
-              and canonical_env_name(r["env"]) == env]
-        lines.append(f"| {variant} | {env} | {teacher} | {s['n']} | {s['p_mean']:.3f} | "
-                     f"{s['p_std']:.3f} | {s['aer_mean']:.1f} | {rs[0]['env_steps']} | "
-                     f"{s['wall_s']:.0f} |")
+        rs = [
+            r
+            for r in records
+            if r["variant"] == variant
+            and r["teacher"] == teacher
+            and canonical_env_name(r["env"]) == env
+        ]
+        lines.append(
+            f"| {variant} | {env} | {teacher} | {s['n']} | {s['p_mean']:.3f} | "
+            f"{s['p_std']:.3f} | {s['aer_mean']:.1f} | {rs[0]['env_steps']} | "
+            f"{s['wall_s']:.0f} |"
+        )
     table = "\n".join(lines)
     print(table)
     v = versions()

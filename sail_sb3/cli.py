@@ -469,22 +469,55 @@ def _add_train(subparsers: Any) -> None:
         "demonstrations (any form sail_sb3.demos.load_demonstrations accepts: an .npz file or "
         "a directory in imitation's format) and save the model as an SB3 zip.",
     )
-    parser.add_argument("--demos", type=Path, required=True, metavar="PATH",
-                        help="demonstrations: .npz file or imitation dataset directory")
-    parser.add_argument("--timesteps", type=_positive_int, required=True, metavar="N",
-                        help="environment steps to train for (random phase included)")
-    parser.add_argument("--out", type=Path, required=True, metavar="MODEL",
-                        help="where to save the trained model (SB3 zip)")
-    parser.add_argument("--algo", choices=LFO_ALGOS, default="sail",
-                        help="algorithm to train")
-    parser.add_argument("--seed", type=_non_negative_int, default=0, metavar="S",
-                        help="training seed (every random source)")
-    parser.add_argument("--n-envs", type=_positive_int, default=1, metavar="K",
-                        help="parallel environments for the rollouts (DummyVecEnv)")
-    parser.add_argument("--kwargs", default="{}", metavar="JSON",
-                        help='extra constructor arguments as JSON, e.g. \'{"n_steps": 1024}\'')
-    parser.add_argument("--verbose", type=_non_negative_int, default=0, metavar="V",
-                        help="SB3 verbosity: 0 silent, 1 training logs")
+    parser.add_argument(
+        "--demos",
+        type=Path,
+        required=True,
+        metavar="PATH",
+        help="demonstrations: .npz file or imitation dataset directory",
+    )
+    parser.add_argument(
+        "--timesteps",
+        type=_positive_int,
+        required=True,
+        metavar="N",
+        help="environment steps to train for (random phase included)",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="MODEL",
+        help="where to save the trained model (SB3 zip)",
+    )
+    parser.add_argument("--algo", choices=LFO_ALGOS, default="sail", help="algorithm to train")
+    parser.add_argument(
+        "--seed",
+        type=_non_negative_int,
+        default=0,
+        metavar="S",
+        help="training seed (every random source)",
+    )
+    parser.add_argument(
+        "--n-envs",
+        type=_positive_int,
+        default=1,
+        metavar="K",
+        help="parallel environments for the rollouts (DummyVecEnv)",
+    )
+    parser.add_argument(
+        "--kwargs",
+        default="{}",
+        metavar="JSON",
+        help="extra constructor arguments as JSON, e.g. '{\"n_steps\": 1024}'",
+    )
+    parser.add_argument(
+        "--verbose",
+        type=_non_negative_int,
+        default=0,
+        metavar="V",
+        help="SB3 verbosity: 0 silent, 1 training logs",
+    )
     parser.set_defaults(func=_cmd_train)
 
 
@@ -504,8 +537,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"demonstrations not found: {args.demos}")
     cls = known_algorithms()[args.algo]
     env = make_vec_env(resolve_env_id(env_id), n_envs=args.n_envs, seed=args.seed)
-    model = cls("MlpPolicy", env, demonstrations=args.demos, seed=args.seed,
-                verbose=args.verbose, **kwargs)
+    model = cls(
+        "MlpPolicy", env, demonstrations=args.demos, seed=args.seed, verbose=args.verbose, **kwargs
+    )
     model.learn(args.timesteps, progress_bar=True)
     model.save(args.out)
     print(f"saved {args.algo} model trained for {model.num_timesteps} env steps to {args.out}")

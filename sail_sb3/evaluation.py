@@ -172,7 +172,7 @@ def evaluate(
         mean_return=float(rets.mean()),
         std_return=float(rets.std()),
         returns=tuple(float(r) for r in rets),
-        lengths=tuple(int(n) for n in lengths),
+        lengths=tuple(int(n) for n in lengths),  # type: ignore[union-attr]
         seed=seed,
         deterministic=deterministic,
         versions=versions(),
@@ -188,8 +188,10 @@ def performance(aer: float, random_return: float, teacher_return: float) -> floa
     """
     values = np.array([aer, random_return, teacher_return], dtype=np.float64)
     if not np.all(np.isfinite(values)):
-        raise ValueError(f"returns must be finite, got aer={aer}, random={random_return}, "
-                         f"teacher={teacher_return}")
+        raise ValueError(
+            f"returns must be finite, got aer={aer}, random={random_return}, "
+            f"teacher={teacher_return}"
+        )
     if teacher_return == random_return:
         raise ValueError(f"P is undefined: teacher return equals random return ({aer})")
     return float((aer - random_return) / (teacher_return - random_return))
@@ -216,12 +218,18 @@ class PerformanceResult:
         return dataclasses.asdict(self)
 
 
-def random_return(env_id: str, *, n_episodes: int = N_EVAL_EPISODES,
-                  seed: int = EVAL_SEED) -> EvaluationResult:
+def random_return(
+    env_id: str, *, n_episodes: int = N_EVAL_EPISODES, seed: int = EVAL_SEED
+) -> EvaluationResult:
     """Evaluate the uniform-random policy on ``env_id`` with the standard protocol."""
     space = gym.make(resolve_env_id(env_id)).action_space
-    return evaluate(RandomPolicy(space, seed=seed), env_id, n_episodes=n_episodes, seed=seed,
-                    deterministic=False)
+    return evaluate(
+        RandomPolicy(space, seed=seed),
+        env_id,
+        n_episodes=n_episodes,
+        seed=seed,
+        deterministic=False,
+    )
 
 
 def evaluate_performance(
@@ -251,8 +259,6 @@ def evaluate_performance(
             evaluate(teacher, env_id, n_episodes=n_episodes, seed=seed),
         )
     rand, teach = references
-    result = evaluate(model, env_id, n_episodes=n_episodes, seed=seed,
-                      deterministic=deterministic)
+    result = evaluate(model, env_id, n_episodes=n_episodes, seed=seed, deterministic=deterministic)
     p = performance(result.mean_return, rand.mean_return, teach.mean_return)
     return PerformanceResult(model=result, random=rand, teacher=teach, performance=p)
-

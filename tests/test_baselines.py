@@ -24,15 +24,18 @@ from tests.envs import WalkEnv, walk_teacher
 def cartpole():
     teacher = scripted_teacher("CartPole-v1")
     demos = collect_trajectories(teacher, "CartPole-v1", 10, seed=0)
-    refs = (random_return("CartPole-v1", n_episodes=20),
-            evaluate_performance(teacher, "CartPole-v1", teacher, n_episodes=20).model)
+    refs = (
+        random_return("CartPole-v1", n_episodes=20),
+        evaluate_performance(teacher, "CartPole-v1", teacher, n_episodes=20).model,
+    )
     return teacher, demos, refs
 
 
 def _p(model, cartpole) -> float:
     teacher, _, refs = cartpole
-    return evaluate_performance(model, "CartPole-v1", teacher, n_episodes=20,
-                                references=refs).performance
+    return evaluate_performance(
+        model, "CartPole-v1", teacher, n_episodes=20, references=refs
+    ).performance
 
 
 def test_bco_learns_cartpole(cartpole):
@@ -43,15 +46,30 @@ def test_bco_learns_cartpole(cartpole):
 
 
 def test_bco0_ignores_budget_beyond_random_phase(cartpole):
-    model = BCO("MlpPolicy", "CartPole-v1", cartpole[1], seed=0, n_random_steps=500,
-                idm_gradient_steps=10, policy_gradient_steps=10)
+    model = BCO(
+        "MlpPolicy",
+        "CartPole-v1",
+        cartpole[1],
+        seed=0,
+        n_random_steps=500,
+        idm_gradient_steps=10,
+        policy_gradient_steps=10,
+    )
     model.learn(5_000)
     assert model.num_timesteps == 500
 
 
 def test_bco_alpha_rolls_out(cartpole):
-    model = BCO("MlpPolicy", "CartPole-v1", cartpole[1], seed=0, alpha=0.5, n_random_steps=1000,
-                idm_gradient_steps=10, policy_gradient_steps=10)
+    model = BCO(
+        "MlpPolicy",
+        "CartPole-v1",
+        cartpole[1],
+        seed=0,
+        alpha=0.5,
+        n_random_steps=1000,
+        idm_gradient_steps=10,
+        policy_gradient_steps=10,
+    )
     assert model.n_steps == 500
     model.learn(2_000)
     assert model.num_timesteps == 2_000 and model._iteration == 3
@@ -66,21 +84,31 @@ def test_iupe_learns_cartpole(cartpole):
 @pytest.mark.parametrize("cls", [BCO, IUPE])
 def test_save_load_predict(cls, tmp_path):
     demos = collect_trajectories(walk_teacher, WalkEnv(), 5, seed=0)
-    model = cls("MlpPolicy", WalkEnv(), demos, seed=0, n_random_steps=300, n_steps=64,
-                idm_gradient_steps=20, policy_gradient_steps=20,
-                **({"goal_fn": lambda t: True} if cls is IUPE else {}))
+    model = cls(
+        "MlpPolicy",
+        WalkEnv(),
+        demos,
+        seed=0,
+        n_random_steps=300,
+        n_steps=64,
+        idm_gradient_steps=20,
+        policy_gradient_steps=20,
+        **({"goal_fn": lambda t: True} if cls is IUPE else {}),
+    )
     model.learn(500)
     obs = np.linspace(-10, 10, 30, dtype=np.float32).reshape(-1, 1)
     model.save(tmp_path / "m")
     loaded = cls.load(tmp_path / "m")
-    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0],
-                                  loaded.predict(obs, deterministic=True)[0])
+    np.testing.assert_array_equal(
+        model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0]
+    )
 
 
 def test_iupe_goal_filter_feeds_only_goal_episodes():
     demos = collect_trajectories(walk_teacher, WalkEnv(), 5, seed=0)
-    kwargs = dict(seed=0, n_random_steps=300, n_steps=200, idm_gradient_steps=5,
-                  policy_gradient_steps=5)
+    kwargs = dict(
+        seed=0, n_random_steps=300, n_steps=200, idm_gradient_steps=5, policy_gradient_steps=5
+    )
     never = IUPE("MlpPolicy", WalkEnv(), demos, goal_fn=lambda t: False, **kwargs).learn(700)
     always = IUPE("MlpPolicy", WalkEnv(), demos, goal_fn=lambda t: True, **kwargs).learn(700)
     assert len(never.idm_buffer) == 300 - 30  # random data minus the held-out 10%
@@ -89,8 +117,12 @@ def test_iupe_goal_filter_feeds_only_goal_episodes():
 
 def _traj(obs, terminated=True):
     obs = np.asarray(obs, dtype=np.float32)
-    return StudentTrajectory(obs=obs, acts=np.zeros(len(obs) - 1, dtype=np.int64),
-                             episode_return=0.0, terminated=terminated)
+    return StudentTrajectory(
+        obs=obs,
+        acts=np.zeros(len(obs) - 1, dtype=np.int64),
+        episode_return=0.0,
+        terminated=terminated,
+    )
 
 
 def test_shipped_goal_functions():
@@ -99,7 +131,8 @@ def test_shipped_goal_functions():
     assert mountain_car_goal(_traj([[-0.5, 0], [0.51, 0.01]]))
     assert not mountain_car_goal(_traj([[-0.5, 0], [0.2, 0.01]], terminated=False))
     assert acrobot_goal(_traj(np.zeros((10, 6)))) and not acrobot_goal(
-        _traj(np.zeros((10, 6)), terminated=False))
+        _traj(np.zeros((10, 6)), terminated=False)
+    )
     landed = np.zeros((2, 8))
     landed[-1, 6:] = 1
     assert lunar_lander_goal(_traj(landed))

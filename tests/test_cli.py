@@ -246,23 +246,79 @@ def test_teacher_train_saves_to_cache(tmp_path: Path, capsys: pytest.CaptureFixt
 
 def test_train_saves_a_model_that_evaluate_loads(tmp_path, capsys):
     demos = tmp_path / "demos.npz"
-    assert main(["collect", "--env", "CartPole-v1", "--kind", "scripted", "--n", "2",
-                 "--out", str(demos)]) == 0
+    assert (
+        main(
+            [
+                "collect",
+                "--env",
+                "CartPole-v1",
+                "--kind",
+                "scripted",
+                "--n",
+                "2",
+                "--out",
+                str(demos),
+            ]
+        )
+        == 0
+    )
     out = tmp_path / "sail_cp"
-    assert main(["train", "--env", "CartPole-v1", "--demos", str(demos), "--timesteps", "1200",
-                 "--out", str(out), "--kwargs",
-                 '{"n_random_steps": 1000, "idm_gradient_steps": 5, '
-                 '"policy_gradient_steps": 5}']) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--env",
+                "CartPole-v1",
+                "--demos",
+                str(demos),
+                "--timesteps",
+                "1200",
+                "--out",
+                str(out),
+                "--kwargs",
+                '{"n_random_steps": 1000, "idm_gradient_steps": 5, "policy_gradient_steps": 5}',
+            ]
+        )
+        == 0
+    )
     assert (tmp_path / "sail_cp.zip").is_file()
-    assert main(["evaluate", "--env", "CartPole-v1", "--model", str(out) + ".zip",
-                 "--algo", "sail", "--kind", "scripted", "--episodes", "2"]) == 0
+    assert (
+        main(
+            [
+                "evaluate",
+                "--env",
+                "CartPole-v1",
+                "--model",
+                str(out) + ".zip",
+                "--algo",
+                "sail",
+                "--kind",
+                "scripted",
+                "--episodes",
+                "2",
+            ]
+        )
+        == 0
+    )
     assert "P:" in capsys.readouterr().out
 
 
 def test_train_rejects_bad_kwargs(tmp_path, capsys):
     demos = tmp_path / "demos.npz"
-    main(["collect", "--env", "CartPole-v1", "--kind", "scripted", "--n", "2", "--out",
-          str(demos)])
-    code = main(["train", "--env", "CartPole-v1", "--demos", str(demos), "--timesteps", "100",
-                 "--out", str(tmp_path / "m"), "--kwargs", "[1]"])
+    main(["collect", "--env", "CartPole-v1", "--kind", "scripted", "--n", "2", "--out", str(demos)])
+    code = main(
+        [
+            "train",
+            "--env",
+            "CartPole-v1",
+            "--demos",
+            str(demos),
+            "--timesteps",
+            "100",
+            "--out",
+            str(tmp_path / "m"),
+            "--kwargs",
+            "[1]",
+        ]
+    )
     assert code == 2 and "--kwargs" in capsys.readouterr().err

@@ -25,8 +25,14 @@ from tests.conftest import requires_imitation
 from tests.envs import WalkEnv, walk_teacher
 
 # Small, fast settings for the unit tests below (the learning test uses the defaults).
-FAST = dict(n_random_steps=300, n_steps=64, policy_gradient_steps=20, idm_gradient_steps=20,
-            disc_gradient_steps=2, disc_seq_len=8)
+FAST = dict(
+    n_random_steps=300,
+    n_steps=64,
+    policy_gradient_steps=20,
+    idm_gradient_steps=20,
+    disc_gradient_steps=2,
+    disc_seq_len=8,
+)
 
 
 @pytest.fixture(scope="module")
@@ -41,13 +47,13 @@ def cartpole_demos():
 
 def fast_model(demos, env=None, **kwargs) -> SAIL:
     params = {**FAST, "seed": 0, **kwargs}
-    return SAIL("MlpPolicy", env if env is not None else WalkEnv(), demonstrations=demos,
-                **params)
+    return SAIL("MlpPolicy", env if env is not None else WalkEnv(), demonstrations=demos, **params)
 
 
 def test_learns_walk(walk_demos):
-    model = SAIL("MlpPolicy", WalkEnv(), demonstrations=walk_demos, seed=0, n_random_steps=1500,
-                 n_steps=256)
+    model = SAIL(
+        "MlpPolicy", WalkEnv(), demonstrations=walk_demos, seed=0, n_random_steps=1500, n_steps=256
+    )
     model.learn(3000)
     obs = np.array([[x] for x in range(-8, 9)], dtype=np.float32)
     actions, _ = model.predict(obs, deterministic=True)
@@ -59,10 +65,13 @@ def test_learns_cartpole_to_teacher_level(cartpole_demos):
     model = SAIL("MlpPolicy", "CartPole-v1", demonstrations=cartpole_demos, seed=0)
     model.learn(20_000)
     teacher = scripted_teacher("CartPole-v1")
-    references = (random_return("CartPole-v1", n_episodes=20),
-                  evaluate_performance(teacher, "CartPole-v1", teacher, n_episodes=20).model)
-    result = evaluate_performance(model, "CartPole-v1", teacher, n_episodes=20,
-                                  references=references)
+    references = (
+        random_return("CartPole-v1", n_episodes=20),
+        evaluate_performance(teacher, "CartPole-v1", teacher, n_episodes=20).model,
+    )
+    result = evaluate_performance(
+        model, "CartPole-v1", teacher, n_episodes=20, references=references
+    )
     assert result.performance >= 0.95, result.model.mean_return
 
 
@@ -94,8 +103,13 @@ def test_saved_zip_loads_with_weights_only(tmp_path, walk_demos):
     model.save(tmp_path / "m.zip")
     with zipfile.ZipFile(tmp_path / "m.zip") as zf:
         names = [n for n in zf.namelist() if n.endswith(".pth")]
-        assert {"policy.pth", "idm.pth", "generator.pth", "discriminator.pth",
-                "generator_optimizer.pth"} <= set(names)
+        assert {
+            "policy.pth",
+            "idm.pth",
+            "generator.pth",
+            "discriminator.pth",
+            "generator_optimizer.pth",
+        } <= set(names)
         for name in names:
             with zf.open(name) as f:
                 th.load(f, weights_only=True)
@@ -104,7 +118,10 @@ def test_saved_zip_loads_with_weights_only(tmp_path, walk_demos):
     assert not {"demonstrations", "idm_buffer", "replay_buffer"} & set(data)
     # nothing numpy-pickled (it would not load across numpy 1 and 2); spaces stored plainly
     assert "_last_obs" not in data and data["spaces"]["action_space"] == {
-        "type": "Discrete", "n": 3, "start": 0}
+        "type": "Discrete",
+        "n": 3,
+        "start": 0,
+    }
 
 
 def test_load_with_demos_continues_training(tmp_path, walk_demos):
@@ -130,8 +147,9 @@ def test_policy_save_load_weights_only(tmp_path, walk_demos):
     th.load(tmp_path / "policy.pt", weights_only=True)
     policy = LfOPolicy.load(tmp_path / "policy.pt")
     obs = np.linspace(-10, 10, 20, dtype=np.float32).reshape(-1, 1)
-    np.testing.assert_array_equal(policy.predict(obs, deterministic=True)[0],
-                                  model.predict(obs, deterministic=True)[0])
+    np.testing.assert_array_equal(
+        policy.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
 
 
 def test_set_env_checks_spaces(walk_demos):
@@ -155,8 +173,12 @@ def test_same_seed_same_run_different_seed_differs(tmp_path, walk_demos):
     _, rows_a, act_a = _logged_run(walk_demos, tmp_path / "a", seed=3)
     _, rows_b, act_b = _logged_run(walk_demos, tmp_path / "b", seed=3)
     _, rows_c, _ = _logged_run(walk_demos, tmp_path / "c", seed=4)
-    losses = ("train/idm_loss", "train/policy_loss", "train/generator_loss",
-              "train/discriminator_loss")
+    losses = (
+        "train/idm_loss",
+        "train/policy_loss",
+        "train/generator_loss",
+        "train/discriminator_loss",
+    )
     for key in losses:
         assert [r.get(key) for r in rows_a] == [r.get(key) for r in rows_b]
     np.testing.assert_array_equal(act_a, act_b)
@@ -167,9 +189,15 @@ def test_logs_the_documented_keys(tmp_path, walk_demos):
     _, rows, _ = _logged_run(walk_demos, tmp_path, seed=0)
     keys = set().union(*rows)
     expected = {
-        "train/idm_loss", "train/idm_accuracy", "train/policy_loss", "train/generator_loss",
-        "train/discriminator_loss", "train/discriminator_accuracy",
-        "train/appended_transitions", "rollout/ep_rew_mean", "time/total_timesteps",
+        "train/idm_loss",
+        "train/idm_accuracy",
+        "train/policy_loss",
+        "train/generator_loss",
+        "train/discriminator_loss",
+        "train/discriminator_accuracy",
+        "train/appended_transitions",
+        "rollout/ep_rew_mean",
+        "time/total_timesteps",
     }
     assert expected <= keys
 
@@ -215,7 +243,9 @@ def test_imitation_rollout_accepts_model(walk_demos):
     model = fast_model(walk_demos).learn(600)
     venv = DummyVecEnv([WalkEnv])
     trajs = rollout.generate_trajectories(
-        model.policy, venv, rollout.make_sample_until(min_episodes=2),
+        model.policy,
+        venv,
+        rollout.make_sample_until(min_episodes=2),
         rng=np.random.default_rng(0),
     )
     assert len(trajs) >= 2
@@ -225,23 +255,28 @@ def test_imitation_rollout_accepts_model(walk_demos):
 def _pi_grad_norm(model: SAIL, loss: th.Tensor) -> float:
     model.policy.zero_grad()
     loss.backward()
-    return sum(float(p.grad.abs().sum()) for p in model.policy.parameters()
-               if p.grad is not None)
+    return sum(float(p.grad.abs().sum()) for p in model.policy.parameters() if p.grad is not None)
 
 
 @pytest.mark.parametrize("mode", ["straight_through", "soft"])
 def test_generator_loss_reaches_policy_only_when_on(cartpole_demos, mode):
     on = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, generator_action=mode, seed=0, **FAST)
-    off = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, generator_action=mode, seed=0,
-               generator_loss=False, **FAST)
+    off = SAIL(
+        "MlpPolicy",
+        "CartPole-v1",
+        cartpole_demos,
+        generator_action=mode,
+        seed=0,
+        generator_loss=False,
+        **FAST,
+    )
     obs, next_obs = on._teacher
     assert _pi_grad_norm(on, on.generator_policy_loss(obs, next_obs)) > 0
     assert _pi_grad_norm(off, off.generator_policy_loss(obs, next_obs)) == 0
     # G itself is trained in both cases
     off.generator.zero_grad()
     off.generator_policy_loss(obs, next_obs).backward()
-    assert any(p.grad is not None and p.grad.abs().sum() > 0
-               for p in off.generator.parameters())
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in off.generator.parameters())
 
 
 def test_adversarial_loss_reaches_policy_and_discriminator_step_does_not(cartpole_demos):
@@ -252,20 +287,19 @@ def test_adversarial_loss_reaches_policy_and_discriminator_step_does_not(cartpol
     before = [p.detach().clone() for p in model.policy.parameters()]
     g_before = [p.detach().clone() for p in model.generator.parameters()]
     model.discriminator_step()
-    for a, b in zip(before, model.policy.parameters()):
+    for a, b in zip(before, model.policy.parameters(), strict=False):
         assert th.equal(a, b)
-    for a, b in zip(g_before, model.generator.parameters()):
+    for a, b in zip(g_before, model.generator.parameters(), strict=False):
         assert th.equal(a, b)
 
 
 def test_adversarial_switch_off_leaves_policy_to_bc(cartpole_demos):
-    model = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, seed=0, adversarial_loss=False,
-                 **FAST)
+    model = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, seed=0, adversarial_loss=False, **FAST)
     model.learn(600)
     before = [p.detach().clone() for p in model.policy.parameters()]
     stats = model._after_rollouts([])
     assert "adversarial_loss" not in stats and "discriminator_loss" in stats
-    for a, b in zip(before, model.policy.parameters()):
+    for a, b in zip(before, model.policy.parameters(), strict=False):
         assert th.equal(a, b)
 
 
@@ -280,10 +314,12 @@ def test_discriminator_ignores_padding(cartpole_demos):
 
 
 def test_filter_switch(cartpole_demos):
-    keep_all = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, seed=0,
-                    discriminator_filter=False, **FAST).learn(800)
-    strict = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, seed=0, filter_threshold=1.0,
-                  **FAST).learn(800)
+    keep_all = SAIL(
+        "MlpPolicy", "CartPole-v1", cartpole_demos, seed=0, discriminator_filter=False, **FAST
+    ).learn(800)
+    strict = SAIL(
+        "MlpPolicy", "CartPole-v1", cartpole_demos, seed=0, filter_threshold=1.0, **FAST
+    ).learn(800)
     traj = keep_all.replay_buffer.sample(1, np.random.default_rng(0))[0]
     probs = strict.teacher_probability(traj)
     assert probs.shape == (len(traj),) and ((probs >= 0) & (probs <= 1)).all()
@@ -316,8 +352,9 @@ class MultiDiscreteEnv(WalkEnv):
         self.action_space = spaces.MultiDiscrete([3, 3])
 
 
-@pytest.mark.parametrize("env_cls, match", [(DictObsEnv, "Box observation"),
-                                            (MultiDiscreteEnv, "Discrete action")])
+@pytest.mark.parametrize(
+    "env_cls, match", [(DictObsEnv, "Box observation"), (MultiDiscreteEnv, "Discrete action")]
+)
 def test_unsupported_spaces(env_cls, match):
     with pytest.raises(TypeError, match=match):
         SAIL("MlpPolicy", env_cls())

@@ -49,8 +49,14 @@ class BCO(LfOAlgorithm):
         if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or alpha < 0:
             raise ValueError(f"alpha must be a non-negative number, got {alpha!r}")
         self.alpha = float(alpha)
-        super().__init__(policy, env, demonstrations, sample_labels=sample_labels,
-                         stochastic_rollouts=stochastic_rollouts, **kwargs)
+        super().__init__(
+            policy,
+            env,
+            demonstrations,
+            sample_labels=sample_labels,
+            stochastic_rollouts=stochastic_rollouts,
+            **kwargs,
+        )
         if self.alpha > 0 and self.env is not None:
             n_random = self.n_random_steps or self.n_actions * 5000
             self.n_steps = max(1, math.ceil(self.alpha * n_random / self.env.num_envs))

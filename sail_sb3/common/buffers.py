@@ -37,8 +37,11 @@ class TransitionBuffer:
         if n == 0:
             return
         if n > self.capacity:  # only the newest fit
-            obs, acts, next_obs = obs[-self.capacity:], acts[-self.capacity:], \
-                next_obs[-self.capacity:]
+            obs, acts, next_obs = (
+                obs[-self.capacity :],
+                acts[-self.capacity :],
+                next_obs[-self.capacity :],
+            )
             n = self.capacity
         idx = (self._pos + np.arange(n)) % self.capacity
         self.obs[idx], self.acts[idx], self.next_obs[idx] = obs, acts, next_obs

@@ -75,8 +75,15 @@ def make_env(env_id: str, **kwargs: Any) -> gym.Env:
 def versions() -> dict[str, str]:
     """Versions of Python, the platform and every package that affects results."""
     out = {"python": sys.version.split()[0], "platform": platform.platform()}
-    for dist in ("sail-sb3", "gymnasium", "stable-baselines3", "sb3-contrib", "torch", "numpy",
-                 "imitation"):
+    for dist in (
+        "sail-sb3",
+        "gymnasium",
+        "stable-baselines3",
+        "sb3-contrib",
+        "torch",
+        "numpy",
+        "imitation",
+    ):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:

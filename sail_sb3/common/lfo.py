@@ -52,8 +52,10 @@ def check_positive_int(name: str, value: Any) -> int:
 
 def check_probability(name: str, value: Any) -> float:
     """Return ``value`` if it is a number in [0, 1], else raise a ``ValueError`` naming it."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not (
-        0.0 <= float(value) <= 1.0
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.floating))
+        or not (0.0 <= float(value) <= 1.0)
     ):
         raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
     return float(value)
@@ -140,15 +142,20 @@ class LfOAlgorithm(BaseAlgorithm):
         _init_setup_model: bool = True,
     ) -> None:
         if isinstance(policy, str) and policy not in self.policy_aliases:
-            raise ValueError(
-                f"unknown policy {policy!r}; known: {sorted(self.policy_aliases)}"
-            )
+            raise ValueError(f"unknown policy {policy!r}; known: {sorted(self.policy_aliases)}")
         if hasattr(env, "observation_space"):  # fail before SB3's own, vaguer checks
             self._check_spaces(env.observation_space, env.action_space)  # type: ignore[union-attr]
         super().__init__(
-            policy=policy, env=env, learning_rate=learning_rate, policy_kwargs=policy_kwargs,
-            stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
-            verbose=verbose, device=device, support_multi_env=True, seed=seed,
+            policy=policy,
+            env=env,
+            learning_rate=learning_rate,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            support_multi_env=True,
+            seed=seed,
             supported_action_spaces=None,
         )
         if getattr(self, "observation_space", None) is not None:  # unset while load() rebuilds
@@ -209,7 +216,13 @@ class LfOAlgorithm(BaseAlgorithm):
     def _setup_model(self) -> None:
         self._setup_lr_schedule()
         self.set_random_seed(self.seed)
-        seed = self.seed if self.seed is not None else int(np.random.SeedSequence().entropy % 2**31)
+        seed = (
+            self.seed
+            if isinstance(self.seed, int)
+            else int(
+                np.random.SeedSequence().entropy % 2**31  # type: ignore[operator]
+            )
+        )
         self._np_rng = np.random.default_rng(seed)
         self._th_gen = th.Generator(device=self.device).manual_seed(seed)
         self.policy = self.policy_class(  # type: ignore[assignment]
@@ -227,15 +240,26 @@ class LfOAlgorithm(BaseAlgorithm):
     def _excluded_save_params(self) -> list[str]:
         # Nothing numpy-pickled is saved, so a zip loads under numpy 1 and 2 alike.
         return [
-            *super()._excluded_save_params(), "demonstrations", "idm_buffer", "replay_buffer",
-            "_idm_holdout_data", "_open", "_np_rng", "_th_gen", "_teacher", "_last_obs",
-            "_last_episode_starts", "_last_original_obs",
+            *super()._excluded_save_params(),
+            "demonstrations",
+            "idm_buffer",
+            "replay_buffer",
+            "_idm_holdout_data",
+            "_open",
+            "_np_rng",
+            "_th_gen",
+            "_teacher",
+            "_last_obs",
+            "_last_episode_starts",
+            "_last_original_obs",
         ]
 
     def save(self, path: Any, exclude: Any = None, include: Any = None) -> None:
         """Save to SB3's zip; the spaces are also stored as plain values (see :meth:`load`)."""
-        self.spaces = {"observation_space": space_to_dict(self.observation_space),
-                       "action_space": space_to_dict(self.action_space)}
+        self.spaces = {
+            "observation_space": space_to_dict(self.observation_space),
+            "action_space": space_to_dict(self.action_space),
+        }
         super().save(path, exclude=exclude, include=include)
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
@@ -302,13 +326,13 @@ class LfOAlgorithm(BaseAlgorithm):
             acts = self._np_rng.integers(self.n_actions, size=n_envs)
             new_obs, _, dones, infos = self.env.step(acts)
             self.num_timesteps += n_envs
-            next_obs = self._true_next_obs(new_obs, dones, infos)
+            next_obs = self._true_next_obs(np.asarray(new_obs), dones, infos)
             collected.append((np.asarray(self._last_obs), acts, next_obs))
-            self._last_obs = new_obs
+            self._last_obs = np.asarray(new_obs)
             callback.update_locals(locals())
             if not callback.on_step():
                 return False
-        obs, acts, next_obs = (np.concatenate(x) for x in zip(*collected))
+        obs, acts, next_obs = (np.concatenate(x) for x in zip(*collected, strict=False))
         obs, next_obs = obs.astype(np.float32), next_obs.astype(np.float32)
         self.idm.fit_normalizers(obs.reshape(len(obs), -1), next_obs.reshape(len(obs), -1))
         self._on_random_data(obs, acts, next_obs)
@@ -318,7 +342,8 @@ class LfOAlgorithm(BaseAlgorithm):
         hold, train = perm[:n_hold], perm[n_hold:]
         if n_hold:
             self._idm_holdout_data = (
-                self._flat(obs[hold]), th.as_tensor(acts[hold], device=self.device),
+                self._flat(obs[hold]),
+                th.as_tensor(acts[hold], device=self.device),
                 self._flat(next_obs[hold]),
             )
         self.idm_buffer.add(obs[train], acts[train], next_obs[train])
@@ -375,8 +400,9 @@ class LfOAlgorithm(BaseAlgorithm):
         bc_losses: list[float] = []
         aux_stats: dict[str, list[float]] = {}
         for _ in range(self.policy_gradient_steps):
-            idx = th.as_tensor(self._np_rng.integers(len(obs), size=self.batch_size),
-                               device=self.device)
+            idx = th.as_tensor(
+                self._np_rng.integers(len(obs), size=self.batch_size), device=self.device
+            )
             logits = self.policy.logits(obs[idx])
             loss = F.cross_entropy(logits, labels[idx])
             bc_losses.append(loss.item())
@@ -417,8 +443,9 @@ class LfOAlgorithm(BaseAlgorithm):
         done_trajs: list[StudentTrajectory] = []
         callback.on_rollout_start()
         for _ in range(n_steps):
-            acts = self._act(self._last_obs)
-            new_obs, rewards, dones, infos = self.env.step(acts)
+            acts = self._act(np.asarray(self._last_obs))
+            step_obs, rewards, dones, infos = self.env.step(acts)
+            new_obs = np.asarray(step_obs)
             self.num_timesteps += self.env.num_envs
             self._update_info_buffer(infos, dones)
             next_obs = self._true_next_obs(new_obs, dones, infos)
@@ -428,11 +455,14 @@ class LfOAlgorithm(BaseAlgorithm):
                 act_list.append(int(acts[i]))
                 ret += float(rewards[i])
                 if dones[i]:
-                    done_trajs.append(StudentTrajectory(
-                        obs=np.asarray(obs_list, dtype=np.float32),
-                        acts=np.asarray(act_list, dtype=np.int64), episode_return=ret,
-                        terminated=not infos[i].get("TimeLimit.truncated", False),
-                    ))
+                    done_trajs.append(
+                        StudentTrajectory(
+                            obs=np.asarray(obs_list, dtype=np.float32),
+                            acts=np.asarray(act_list, dtype=np.int64),
+                            episode_return=ret,
+                            terminated=not infos[i].get("TimeLimit.truncated", False),
+                        )
+                    )
                     self._open[i] = ([new_obs[i]], [], 0.0)
                 else:
                     self._open[i] = (obs_list, act_list, ret)
@@ -448,7 +478,7 @@ class LfOAlgorithm(BaseAlgorithm):
         """Algorithm 1, line 12: append the selected student transitions to I^s."""
         masks = self._select_transitions(trajectories)
         n = 0
-        for traj, mask in zip(trajectories, masks):
+        for traj, mask in zip(trajectories, masks, strict=False):
             if mask.any():
                 self.idm_buffer.add(traj.obs[:-1][mask], traj.acts[mask], traj.obs[1:][mask])
                 n += int(mask.sum())
@@ -532,15 +562,18 @@ class LfOAlgorithm(BaseAlgorithm):
         self.last_train_stats = {**getattr(self, "last_train_stats", {}), **stats}
         elapsed = max((time.time_ns() - self.start_time) / 1e9, sys.float_info.epsilon)
         self.logger.record("time/iterations", self._iteration, exclude="tensorboard")
-        self.logger.record("time/fps", int((self.num_timesteps - self._num_timesteps_at_start)
-                                           / elapsed))
+        self.logger.record(
+            "time/fps", int((self.num_timesteps - self._num_timesteps_at_start) / elapsed)
+        )
         self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
-        if len(self.ep_info_buffer) > 0:
-            self.logger.record("rollout/ep_rew_mean",
-                               safe_mean([ep["r"] for ep in self.ep_info_buffer]))
-            self.logger.record("rollout/ep_len_mean",
-                               safe_mean([ep["l"] for ep in self.ep_info_buffer]))
+        if self.ep_info_buffer is not None and len(self.ep_info_buffer) > 0:
+            self.logger.record(
+                "rollout/ep_rew_mean", safe_mean([ep["r"] for ep in self.ep_info_buffer])
+            )
+            self.logger.record(
+                "rollout/ep_len_mean", safe_mean([ep["l"] for ep in self.ep_info_buffer])
+            )
         self.logger.record("train/idm_buffer_size", len(self.idm_buffer))
         for key, value in stats.items():
             self.logger.record(f"train/{key}", value)
@@ -571,9 +604,15 @@ class LfOAlgorithm(BaseAlgorithm):
             **kwargs: attributes to override on the loaded model.
         """
         custom_objects = {**_plain_objects(path), **(custom_objects or {})}
-        model = super().load(path, env=env, device=device, custom_objects=custom_objects,
-                             print_system_info=print_system_info, force_reset=force_reset,
-                             **kwargs)
+        model = super().load(
+            path,
+            env=env,
+            device=device,
+            custom_objects=custom_objects,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
+        )
         if demonstrations is not None:
             model.set_demonstrations(demonstrations)
         return model
@@ -595,13 +634,13 @@ def _plain_objects(path: Any) -> dict[str, Any]:
     plain = data.get("spaces")
     if not isinstance(plain, dict):
         return {}
-    return {"observation_space": space_from_dict(plain["observation_space"]),
-            "action_space": space_from_dict(plain["action_space"]),
-            "lr_schedule": lambda _: 0.0}
+    return {
+        "observation_space": space_from_dict(plain["observation_space"]),
+        "action_space": space_from_dict(plain["action_space"]),
+        "lr_schedule": lambda _: 0.0,
+    }
 
 
 def one_hot(actions: th.Tensor, n: int) -> th.Tensor:
     """Float one-hot encoding of integer actions."""
     return F.one_hot(actions.long(), n).float()
-
-

@@ -140,8 +140,12 @@ class InverseDynamicsModel(nn.Module):
         self.obs_norm = Normalizer(obs_dim)
         self.second_norm = Normalizer(obs_dim)
         self.net = build_mlp(
-            2 * obs_dim, net_arch, n_actions, activation_fn=activation_fn,
-            gated_residual=gated_residual, layer_norm=layer_norm,
+            2 * obs_dim,
+            net_arch,
+            n_actions,
+            activation_fn=activation_fn,
+            gated_residual=gated_residual,
+            layer_norm=layer_norm,
         )
 
     def _second(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
@@ -228,7 +232,10 @@ class SequenceDiscriminator(nn.Module):
         super().__init__()
         self.obs_norm = Normalizer(obs_dim)
         self.lstm = nn.LSTM(
-            obs_dim, hidden_size, num_layers=num_layers, batch_first=True,
+            obs_dim,
+            hidden_size,
+            num_layers=num_layers,
+            batch_first=True,
             dropout=dropout if num_layers > 1 else 0.0,
         )
         self.head = nn.Linear(hidden_size, 1)

@@ -26,7 +26,11 @@ SelfLfOPolicy = TypeVar("SelfLfOPolicy", bound="LfOPolicy")
 
 #: Activations a policy file may name (saved by name, never pickled).
 ACTIVATIONS: dict[str, type[nn.Module]] = {
-    "ReLU": nn.ReLU, "Tanh": nn.Tanh, "ELU": nn.ELU, "LeakyReLU": nn.LeakyReLU, "GELU": nn.GELU,
+    "ReLU": nn.ReLU,
+    "Tanh": nn.Tanh,
+    "ELU": nn.ELU,
+    "LeakyReLU": nn.LeakyReLU,
+    "GELU": nn.GELU,
     "SiLU": nn.SiLU,
 }
 
@@ -34,8 +38,12 @@ ACTIVATIONS: dict[str, type[nn.Module]] = {
 def space_to_dict(space: spaces.Space) -> dict[str, Any]:
     """A ``Box`` or ``Discrete`` space as plain values (no pickling, numpy-version free)."""
     if isinstance(space, spaces.Box):
-        return {"type": "Box", "low": space.low.tolist(), "high": space.high.tolist(),
-                "dtype": str(space.dtype)}
+        return {
+            "type": "Box",
+            "low": space.low.tolist(),
+            "high": space.high.tolist(),
+            "dtype": str(space.dtype),
+        }
     if isinstance(space, spaces.Discrete):
         return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
     raise TypeError(f"cannot serialise space {space}")
@@ -45,8 +53,9 @@ def space_from_dict(d: dict[str, Any]) -> spaces.Space:
     """Inverse of :func:`space_to_dict`."""
     if d["type"] == "Box":
         dtype = np.dtype(d["dtype"])
-        return spaces.Box(low=np.array(d["low"], dtype=dtype), high=np.array(d["high"], dtype=dtype),
-                          dtype=dtype)
+        return spaces.Box(
+            low=np.array(d["low"], dtype=dtype), high=np.array(d["high"], dtype=dtype), dtype=dtype
+        )
     if d["type"] == "Discrete":
         return spaces.Discrete(d["n"], start=d["start"])
     raise ValueError(f"unknown space type {d['type']!r}")
@@ -84,24 +93,35 @@ class LfOPolicy(BasePolicy):
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(
-            observation_space, action_space, features_extractor_class=FlattenExtractor,
-            optimizer_class=optimizer_class, optimizer_kwargs=optimizer_kwargs,
+            observation_space,
+            action_space,
+            features_extractor_class=FlattenExtractor,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
             normalize_images=False,
         )
         if activation_fn not in ACTIVATIONS.values():
-            raise ValueError(f"activation_fn must be one of {sorted(ACTIVATIONS)}, "
-                             f"got {activation_fn!r}")
+            raise ValueError(
+                f"activation_fn must be one of {sorted(ACTIVATIONS)}, got {activation_fn!r}"
+            )
         self.net_arch = [int(w) for w in net_arch]
         self.activation_fn = activation_fn
         self.gated_residual = gated_residual
-        obs_dim = int(np.prod(observation_space.shape))
+        if not isinstance(action_space, spaces.Discrete):
+            raise TypeError(f"LfOPolicy needs a Discrete action space, got {action_space}")
+        obs_dim = int(np.prod(observation_space.shape or ()))
         self.obs_norm = Normalizer(obs_dim)
         self.net = build_mlp(
-            obs_dim, self.net_arch, int(action_space.n), activation_fn=activation_fn,
+            obs_dim,
+            self.net_arch,
+            int(action_space.n),
+            activation_fn=activation_fn,
             gated_residual=gated_residual,
         )
         lr = lr_schedule(1.0) if lr_schedule is not None else 5e-4
-        self.optimizer = self.optimizer_class(self.parameters(), lr=lr, **self.optimizer_kwargs)
+        self.optimizer = self.optimizer_class(  # type: ignore[call-arg]
+            self.parameters(), lr=lr, **self.optimizer_kwargs
+        )
 
     def logits(self, obs: th.Tensor) -> th.Tensor:
         """Unnormalised action log-probabilities for a batch of observations."""
@@ -111,7 +131,9 @@ class LfOPolicy(BasePolicy):
     def forward(self, obs: th.Tensor, deterministic: bool = False) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic)
 
-    def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
+    def _predict(  # type: ignore[override]
+        self, observation: th.Tensor, deterministic: bool = False
+    ) -> th.Tensor:
         logits = self.logits(observation)
         if deterministic:
             return logits.argmax(dim=-1)
@@ -119,8 +141,11 @@ class LfOPolicy(BasePolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(net_arch=self.net_arch, activation_fn=self.activation_fn,
-                    gated_residual=self.gated_residual)
+        data.update(
+            net_arch=self.net_arch,
+            activation_fn=self.activation_fn,
+            gated_residual=self.gated_residual,
+        )
         return data
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -132,8 +157,9 @@ class LfOPolicy(BasePolicy):
             "activation_fn": self.activation_fn.__name__,
             "gated_residual": bool(self.gated_residual),
         }
-        th.save({"state_dict": self.state_dict(), "data": data, "format": "sail_sb3.LfOPolicy"},
-                path)
+        th.save(
+            {"state_dict": self.state_dict(), "data": data, "format": "sail_sb3.LfOPolicy"}, path
+        )
 
     @classmethod
     def load(  # type: ignore[override]
@@ -146,8 +172,10 @@ class LfOPolicy(BasePolicy):
             raise ValueError(f"{os.fspath(path)!r} is not a sail_sb3 policy file")
         d = saved["data"]
         policy = cls(
-            space_from_dict(d["observation_space"]), space_from_dict(d["action_space"]),
-            net_arch=d["net_arch"], activation_fn=ACTIVATIONS[d["activation_fn"]],
+            space_from_dict(d["observation_space"]),
+            space_from_dict(d["action_space"]),
+            net_arch=d["net_arch"],
+            activation_fn=ACTIVATIONS[d["activation_fn"]],
             gated_residual=d["gated_residual"],
         )
         policy.load_state_dict(saved["state_dict"])

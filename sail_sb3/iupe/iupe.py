@@ -49,8 +49,14 @@ class IUPE(LfOAlgorithm):
         if goal_fn is not None and not callable(goal_fn):
             raise TypeError(f"goal_fn must be callable, got {type(goal_fn).__name__}")
         self.goal_fn = goal_fn
-        super().__init__(policy, env, demonstrations, sample_labels=sample_labels,
-                         stochastic_rollouts=stochastic_rollouts, **kwargs)
+        super().__init__(
+            policy,
+            env,
+            demonstrations,
+            sample_labels=sample_labels,
+            stochastic_rollouts=stochastic_rollouts,
+            **kwargs,
+        )
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "goal_fn"]

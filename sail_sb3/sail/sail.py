@@ -132,7 +132,8 @@ class SAIL(LfOAlgorithm):
         self.generator_action = generator_action
         self.generator_on_interactions = bool(generator_on_interactions)
         self.generator_net_arch = (
-            None if generator_net_arch is None
+            None
+            if generator_net_arch is None
             else [check_positive_int("generator_net_arch width", w) for w in generator_net_arch]
         )
         self.disc_hidden_size = check_positive_int("disc_hidden_size", disc_hidden_size)
@@ -142,8 +143,13 @@ class SAIL(LfOAlgorithm):
         self.disc_seq_len = check_positive_int("disc_seq_len", disc_seq_len)
         self.disc_gradient_steps = check_positive_int("disc_gradient_steps", disc_gradient_steps)
         super().__init__(
-            policy, env, demonstrations, learning_rate=learning_rate,
-            idm_learning_rate=idm_learning_rate, _init_setup_model=_init_setup_model, **kwargs,
+            policy,
+            env,
+            demonstrations,
+            learning_rate=learning_rate,
+            idm_learning_rate=idm_learning_rate,
+            _init_setup_model=_init_setup_model,
+            **kwargs,
         )
 
     # ------------------------------------------------------------------ set-up
@@ -155,15 +161,22 @@ class SAIL(LfOAlgorithm):
         ).to(self.device)
         self.generator_optimizer = th.optim.Adam(self.generator.parameters(), lr=lr)
         self.discriminator = SequenceDiscriminator(
-            self.obs_dim, hidden_size=self.disc_hidden_size, num_layers=self.disc_layers,
+            self.obs_dim,
+            hidden_size=self.disc_hidden_size,
+            num_layers=self.disc_layers,
             dropout=self.disc_dropout,
         ).to(self.device)
         self.discriminator_optimizer = th.optim.Adam(self.discriminator.parameters(), lr=lr)
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         names, variables = super()._get_torch_save_params()
-        return [*names, "generator", "generator_optimizer", "discriminator",
-                "discriminator_optimizer"], variables
+        return [
+            *names,
+            "generator",
+            "generator_optimizer",
+            "discriminator",
+            "discriminator_optimizer",
+        ], variables
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_teacher_trajs"]
@@ -176,8 +189,9 @@ class SAIL(LfOAlgorithm):
 
     def _on_random_data(self, obs: np.ndarray, acts: np.ndarray, next_obs: np.ndarray) -> None:
         if not bool(self.generator.obs_norm.fitted):
-            self.generator.fit_normalizers(obs.reshape(len(obs), -1),
-                                           next_obs.reshape(len(obs), -1))
+            self.generator.fit_normalizers(
+                obs.reshape(len(obs), -1), next_obs.reshape(len(obs), -1)
+            )
 
     def _policy_optimizers(self) -> list[th.optim.Optimizer]:
         return [self.policy.optimizer, self.generator_optimizer]
@@ -191,8 +205,9 @@ class SAIL(LfOAlgorithm):
         hard = one_hot(probs.argmax(-1), self.n_actions)
         return hard + probs - probs.detach()
 
-    def generator_policy_loss(self, obs: th.Tensor, next_obs: th.Tensor,
-                              logits: th.Tensor | None = None) -> th.Tensor:
+    def generator_policy_loss(
+        self, obs: th.Tensor, next_obs: th.Tensor, logits: th.Tensor | None = None
+    ) -> th.Tensor:
         """Eq. 2 on teacher pairs: MSE of G(s_t, pi(s_t)) against the teacher's s_t+1.
 
         The gradient reaches pi only when ``generator_loss`` is on.
@@ -263,8 +278,9 @@ class SAIL(LfOAlgorithm):
         self.discriminator.train()
         logits_t = self.discriminator(t_seq, t_len)
         logits_s = self.discriminator(s_seq, s_len)
-        loss = F.binary_cross_entropy_with_logits(logits_t, th.ones_like(logits_t)) + \
-            F.binary_cross_entropy_with_logits(logits_s, th.zeros_like(logits_s))
+        loss = F.binary_cross_entropy_with_logits(
+            logits_t, th.ones_like(logits_t)
+        ) + F.binary_cross_entropy_with_logits(logits_s, th.zeros_like(logits_s))
         self.discriminator_optimizer.zero_grad()
         loss.backward()
         self.discriminator_optimizer.step()
@@ -333,5 +349,6 @@ class SAIL(LfOAlgorithm):
     ) -> SelfSAIL:
         """Train SAIL for ``total_timesteps`` environment steps (see
         :meth:`sail_sb3.common.lfo.LfOAlgorithm.learn`)."""
-        return super().learn(total_timesteps, callback, log_interval, tb_log_name,
-                             reset_num_timesteps, progress_bar)
+        return super().learn(
+            total_timesteps, callback, log_interval, tb_log_name, reset_num_timesteps, progress_bar
+        )
