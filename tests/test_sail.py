@@ -400,3 +400,23 @@ def test_non_positive_budget(budget, walk_demos):
 def test_budget_smaller_than_random_phase(walk_demos):
     with pytest.raises(ValueError, match="random phase"):
         fast_model(walk_demos).learn(100)
+
+
+def test_get_set_parameters_transfers_every_model(walk_demos):
+    trained = fast_model(walk_demos).learn(600)
+    fresh = fast_model(walk_demos, seed=1)
+    params = trained.get_parameters()
+    assert {"policy", "idm", "generator", "discriminator", "generator_optimizer"} <= set(params)
+    fresh.set_parameters(params)
+    obs = np.linspace(-10, 10, 50, dtype=np.float32).reshape(-1, 1)
+    np.testing.assert_array_equal(
+        trained.predict(obs, deterministic=True)[0], fresh.predict(obs, deterministic=True)[0]
+    )
+
+
+def test_tensorboard_log(tmp_path, walk_demos):
+    pytest.importorskip("tensorboard", reason="tensorboard is not installed")
+    model = fast_model(walk_demos, tensorboard_log=str(tmp_path))
+    model.learn(600, tb_log_name="walk")
+    runs = list(tmp_path.glob("walk_*"))
+    assert runs and list(runs[0].glob("events.out.tfevents.*"))
