@@ -420,3 +420,36 @@ def test_tensorboard_log(tmp_path, walk_demos):
     model.learn(600, tb_log_name="walk")
     runs = list(tmp_path.glob("walk_*"))
     assert runs and list(runs[0].glob("events.out.tfevents.*"))
+
+
+def test_checkpoint_with_buffers_continues_without_new_random_phase(tmp_path, walk_demos):
+    model = fast_model(walk_demos).learn(800)
+    model.save(tmp_path / "m", include_buffers=True)
+    with zipfile.ZipFile(tmp_path / "m.zip") as zf:
+        assert "lfo_buffers.npz" in zf.namelist()
+    loaded = SAIL.load(tmp_path / "m", env=WalkEnv(), demonstrations=walk_demos)
+    assert len(loaded.idm_buffer) == len(model.idm_buffer)
+    assert len(loaded.replay_buffer) == len(model.replay_buffer)
+    np.testing.assert_array_equal(
+        loaded.idm_buffer.state("")["obs"], model.idm_buffer.state("")["obs"]
+    )
+    start = loaded.num_timesteps
+    loaded.learn(200, reset_num_timesteps=False)
+    # no second random phase (300 steps): only rollouts of 64 steps were taken
+    assert loaded.num_timesteps - start == 200
+
+
+def test_save_is_atomic(tmp_path, walk_demos, monkeypatch):
+    model = fast_model(walk_demos).learn(600)
+    model.save(tmp_path / "m")
+    before = (tmp_path / "m.zip").read_bytes()
+
+    def crash(*args, **kwargs):
+        raise KeyboardInterrupt("killed mid-save")
+
+    monkeypatch.setattr("stable_baselines3.common.base_class.save_to_zip_file", crash)
+    with pytest.raises(KeyboardInterrupt):
+        model.save(tmp_path / "m")
+    assert (tmp_path / "m.zip").read_bytes() == before
+    assert os.listdir(tmp_path) == ["m.zip"]  # no temporary file left behind
+    SAIL.load(tmp_path / "m")

@@ -48,6 +48,20 @@ class TransitionBuffer:
         self._pos = int((self._pos + n) % self.capacity)
         self._size = min(self._size + n, self.capacity)
 
+    def state(self, prefix: str) -> dict[str, np.ndarray]:
+        """The stored transitions, oldest first, as plain arrays (for checkpoints)."""
+        idx = (self._pos - self._size + np.arange(self._size)) % self.capacity
+        return {
+            f"{prefix}obs": self.obs[idx],
+            f"{prefix}acts": self.acts[idx],
+            f"{prefix}next_obs": self.next_obs[idx],
+        }
+
+    def restore(self, arrays: dict[str, np.ndarray], prefix: str) -> None:
+        """Replace the content with :meth:`state`'s arrays."""
+        self._pos = self._size = 0
+        self.add(arrays[f"{prefix}obs"], arrays[f"{prefix}acts"], arrays[f"{prefix}next_obs"])
+
     def sample(self, batch_size: int, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
         """Uniformly sample ``batch_size`` transitions (with replacement)."""
         idx = rng.integers(self._size, size=batch_size)
@@ -105,6 +119,42 @@ class TrajectoryBuffer:
         self._n_transitions += len(traj)
         while self._n_transitions > self.capacity and len(self._trajs) > 1:
             self._n_transitions -= len(self._trajs.popleft())
+
+    def state(self, prefix: str) -> dict[str, np.ndarray]:
+        """The stored trajectories as plain concatenated arrays (for checkpoints)."""
+        trajs = list(self._trajs)
+        if not trajs:
+            return {}
+        return {
+            f"{prefix}obs": np.concatenate([t.obs for t in trajs]),
+            f"{prefix}acts": np.concatenate([t.acts for t in trajs]),
+            f"{prefix}lengths": np.array([len(t) for t in trajs], dtype=np.int64),
+            f"{prefix}returns": np.array([t.episode_return for t in trajs], dtype=np.float64),
+            f"{prefix}terminated": np.array([t.terminated for t in trajs], dtype=bool),
+        }
+
+    def restore(self, arrays: dict[str, np.ndarray], prefix: str) -> None:
+        """Replace the content with :meth:`state`'s arrays."""
+        self._trajs.clear()
+        self._n_transitions = 0
+        if f"{prefix}lengths" not in arrays:
+            return
+        o = a = 0
+        for n, ret, term in zip(
+            arrays[f"{prefix}lengths"],
+            arrays[f"{prefix}returns"],
+            arrays[f"{prefix}terminated"],
+            strict=True,
+        ):
+            self.add(
+                StudentTrajectory(
+                    obs=arrays[f"{prefix}obs"][o : o + n + 1],
+                    acts=arrays[f"{prefix}acts"][a : a + n],
+                    episode_return=float(ret),
+                    terminated=bool(term),
+                )
+            )
+            o, a = o + n + 1, a + n
 
     def sample(self, n: int, rng: np.random.Generator) -> list[StudentTrajectory]:
         """``n`` trajectories drawn uniformly (with replacement)."""

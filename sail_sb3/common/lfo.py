@@ -254,13 +254,62 @@ class LfOAlgorithm(BaseAlgorithm):
             "_last_original_obs",
         ]
 
-    def save(self, path: Any, exclude: Any = None, include: Any = None) -> None:
-        """Save to SB3's zip; the spaces are also stored as plain values (see :meth:`load`)."""
+    def save(
+        self,
+        path: Any,
+        exclude: Any = None,
+        include: Any = None,
+        *,
+        include_buffers: bool = False,
+    ) -> None:
+        """Save to SB3's zip, atomically: a crash mid-save leaves the previous file intact.
+
+        Args:
+            path: file path (``.zip`` is added when it has no suffix) or a file-like object.
+            exclude: extra attribute names not to save.
+            include: attribute names to save although excluded by default.
+            include_buffers: also store I^s, its held-out part and the replay buffer RB (as
+                plain arrays, :data:`BUFFERS_FILE` inside the zip), so that
+                ``learn(reset_num_timesteps=False)`` after :meth:`load` continues with them.
+        """
+        # The spaces are also stored as plain values, see _plain_objects.
         self.spaces = {
             "observation_space": space_to_dict(self.observation_space),
             "action_space": space_to_dict(self.action_space),
         }
-        super().save(path, exclude=exclude, include=include)
+        if not isinstance(path, (str, os.PathLike)):
+            super().save(path, exclude=exclude, include=include)
+            return
+        final = Path(path)
+        if final.suffix == "":
+            final = final.with_suffix(".zip")
+        tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
+        try:
+            super().save(tmp, exclude=exclude, include=include)
+            if include_buffers:
+                with zipfile.ZipFile(tmp, "a") as archive, archive.open(BUFFERS_FILE, "w") as f:
+                    np.savez(f, **self._buffer_arrays())  # type: ignore[arg-type]
+            os.replace(tmp, final)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+
+    def _buffer_arrays(self) -> dict[str, np.ndarray]:
+        arrays = {**self.idm_buffer.state("idm_"), **self.replay_buffer.state("rb_")}
+        if self._idm_holdout_data is not None:
+            for name, t in zip(("obs", "acts", "next_obs"), self._idm_holdout_data, strict=True):
+                arrays[f"holdout_{name}"] = t.cpu().numpy()
+        return arrays
+
+    def _restore_buffers(self, arrays: dict[str, np.ndarray]) -> None:
+        self.idm_buffer.restore(arrays, "idm_")
+        self.replay_buffer.restore(arrays, "rb_")
+        if "holdout_obs" in arrays:
+            self._idm_holdout_data = (
+                th.as_tensor(arrays["holdout_obs"], device=self.device),
+                th.as_tensor(arrays["holdout_acts"], device=self.device),
+                th.as_tensor(arrays["holdout_next_obs"], device=self.device),
+            )
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "policy.optimizer", "idm", "idm_optimizer"], []
@@ -613,19 +662,44 @@ class LfOAlgorithm(BaseAlgorithm):
             force_reset=force_reset,
             **kwargs,
         )
+        buffers = _read_buffers(path)
+        if buffers is not None:
+            model._restore_buffers(buffers)
         if demonstrations is not None:
             model.set_demonstrations(demonstrations)
         return model
 
 
-def _plain_objects(path: Any) -> dict[str, Any]:
-    """Spaces of a saved zip rebuilt from their plain copy, instead of unpickling them (pickles
-    of numpy arrays do not load across numpy 1 and 2); the schedule is rebuilt on load."""
+#: Name of the optional buffers file inside a saved zip (plain ``.npz``, no pickles).
+BUFFERS_FILE = "lfo_buffers.npz"
+
+
+def _zip_path(path: Any) -> Path | None:
     if not isinstance(path, (str, os.PathLike)):
-        return {}
+        return None
     p = Path(path)
     if not p.is_file() and p.with_name(p.name + ".zip").is_file():
         p = p.with_name(p.name + ".zip")
+    return p
+
+
+def _read_buffers(path: Any) -> dict[str, np.ndarray] | None:
+    p = _zip_path(path)
+    if p is None:
+        return None
+    with zipfile.ZipFile(p) as archive:
+        if BUFFERS_FILE not in archive.namelist():
+            return None
+        with archive.open(BUFFERS_FILE) as f, np.load(f, allow_pickle=False) as npz:
+            return {k: npz[k] for k in npz.files}
+
+
+def _plain_objects(path: Any) -> dict[str, Any]:
+    """Spaces of a saved zip rebuilt from their plain copy, instead of unpickling them (pickles
+    of numpy arrays do not load across numpy 1 and 2); the schedule is rebuilt on load."""
+    p = _zip_path(path)
+    if p is None:
+        return {}
     try:
         with zipfile.ZipFile(p) as archive:
             data = json.loads(archive.read("data"))
