@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch as th
 
 from sail_sb3 import BCO, IUPE
 from sail_sb3.common.buffers import StudentTrajectory
@@ -151,3 +152,28 @@ def test_bco_bad_alpha(alpha):
 def test_iupe_goal_fn_must_be_callable():
     with pytest.raises(TypeError, match="goal_fn"):
         IUPE("MlpPolicy", WalkEnv(), goal_fn=3)
+
+
+@pytest.mark.parametrize("cls", [BCO, IUPE])
+def test_same_seed_same_actions_different_seed_differs(cls):
+    demos = collect_trajectories(walk_teacher, WalkEnv(), 5, seed=0)
+    obs = np.linspace(-10, 10, 200, dtype=np.float32).reshape(-1, 1)
+
+    def run(seed):
+        model = cls(
+            "MlpPolicy",
+            WalkEnv(),
+            demos,
+            seed=seed,
+            n_random_steps=300,
+            n_steps=64,
+            idm_gradient_steps=20,
+            policy_gradient_steps=20,
+            **({"alpha": 0.2} if cls is BCO else {"goal_fn": lambda t: True}),
+        )
+        model.learn(500)
+        return model.policy.logits(th.as_tensor(obs)).detach().numpy()
+
+    a, b, c = run(7), run(7), run(8)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
