@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from sail_sb3.common.compat import canonical_env_name, resolve_env_id, versions
-from sail_sb3.demos import collect_trajectories, load_demonstrations
+from sail_sb3.demos import collect_trajectories, load_demonstrations, save_demonstrations
 from sail_sb3.evaluation import EVAL_SEED, evaluate, performance, random_return
 from sail_sb3.teachers import load_teacher
 
@@ -57,15 +57,24 @@ class Cell:
 def prepare(
     env: str, n_demos: int, teacher_kind: str, eval_episodes: int, cache: Path
 ) -> dict[str, Any]:
-    """Teacher demonstrations (seeds 0..n-1) and the random/teacher references, cached."""
+    """Teacher demonstrations (seeds 0..n-1) and the random/teacher references, cached.
+
+    Returns ``{"demos": <observation-only npz>, "full": <npz with the teacher's actions and
+    rewards>, "random": ..., "teacher": ..., "teacher_std": ...}``. Only BC and GAIL (which
+    learn from actions) read ``"full"``; both files hold the same episodes.
+    """
     cache.mkdir(parents=True, exist_ok=True)
     name = canonical_env_name(env)
     demo_path = cache / f"{name}-{teacher_kind}-{n_demos}.npz"
+    full_path = cache / f"{name}-{teacher_kind}-{n_demos}-full.npz"
     ref_path = cache / f"{name}-{teacher_kind}-refs-{eval_episodes}.json"
     teacher = load_teacher(env, kind=teacher_kind)  # type: ignore[arg-type]
-    if not demo_path.exists():
-        demos = load_demonstrations(collect_trajectories(teacher, env, n_demos, seed=0))
-        demos.save_npz(demo_path)
+    if not demo_path.exists() or not full_path.exists():
+        trajectories = collect_trajectories(teacher, env, n_demos, seed=0)
+        if not demo_path.exists():
+            load_demonstrations(trajectories).save_npz(demo_path)
+        if not full_path.exists():
+            save_demonstrations(trajectories, full_path, format="npz")
     if not ref_path.exists():
         rand = random_return(env, n_episodes=eval_episodes)
         teach = evaluate(teacher, env, n_episodes=eval_episodes)
@@ -79,20 +88,117 @@ def prepare(
             )
         )
     refs = json.loads(ref_path.read_text())
-    return {"demos": str(demo_path), **refs}
+    return {"demos": str(demo_path), "full": str(full_path), **refs}
 
 
-def _make_algo(cell: Cell, demos: Any) -> Any:
+def load_transitions_with_actions(path: str | Path) -> Any:
+    """imitation ``Transitions`` with the teacher's actions, read back from a "full" npz.
+
+    Raises:
+        ValueError: if the file holds no ``acts`` (an observation-only file).
+    """
+    from imitation.data import types
+
+    with np.load(path) as data:
+        if "acts" not in data:
+            raise ValueError(f"{path} holds no teacher actions ('acts')")
+        obs, acts, lengths = data["obs"], data["acts"], data["lengths"]
+        terminal = data["terminal"] if "terminal" in data else np.ones(len(lengths), bool)
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    cur = np.concatenate([np.arange(s, s + n - 1) for s, n in zip(starts, lengths, strict=True)])
+    dones = np.zeros(len(cur), dtype=bool)
+    dones[np.cumsum(lengths - 1) - 1] = terminal
+    return types.Transitions(
+        obs=obs[cur],
+        acts=acts,
+        infos=np.array([{}] * len(cur)),
+        next_obs=obs[cur + 1],
+        dones=dones,
+    )
+
+
+def _gail_with_actions() -> type[Any]:
+    """imitation's GAIL with the teacher's actions: :class:`sail_sb3.gaifo.GAIfO` whose reward
+    net also sees actions and whose expert data comes from the "full" npz."""
+    from sail_sb3.gaifo import GAIfO
+
+    class GAILWithActions(GAIfO):
+        use_action = True
+
+        def _expert_transitions(self, demonstrations: Any, action_space: Any) -> Any:
+            return load_transitions_with_actions(demonstrations)
+
+    return GAILWithActions
+
+
+class _BC:
+    """imitation's BC on the teacher's (observation, action) pairs; no env steps."""
+
+    num_timesteps = 0
+
+    def __init__(self, env: str, full: str, seed: int, n_batches: int = 3000, **kwargs: Any):
+        import tempfile
+
+        import gymnasium as gym
+        import torch
+        from imitation.algorithms import bc
+        from imitation.util import logger as imit_logger
+
+        torch.manual_seed(seed)
+        self._logdir = tempfile.TemporaryDirectory(prefix="sail_sb3_bc_")
+        e = gym.make(resolve_env_id(env))
+        self.n_batches = int(n_batches)
+        self.trainer = bc.BC(
+            observation_space=e.observation_space,
+            action_space=e.action_space,
+            demonstrations=load_transitions_with_actions(full),
+            rng=np.random.default_rng(seed),
+            custom_logger=imit_logger.configure(self._logdir.name, []),
+            **kwargs,
+        )
+        e.close()
+        self.last_train_stats: dict[str, float] = {}
+
+    def learn(self, total_timesteps: int = 0, callback: Any = None) -> _BC:
+        self.trainer.train(n_batches=self.n_batches, progress_bar=False, log_interval=10**9)
+        return self
+
+    def predict(self, *args: Any, **kwargs: Any) -> Any:
+        return self.trainer.policy.predict(*args, **kwargs)
+
+
+#: Algorithms trained from the teacher's actions (imitation, compat stack): they read the
+#: "full" npz instead of the observation-only one.
+WITH_ACTIONS = ("bc", "gail")
+
+
+def _make_algo(cell: Cell, demos: Any, prepared: dict[str, Any] | None = None) -> Any:
     import sail_sb3
 
-    cls = getattr(sail_sb3, cell.algo.upper())
+    kwargs = dict(cell.kwargs)
+    if cell.algo == "bc":
+        assert prepared is not None
+        return _BC(cell.env, prepared["full"], cell.seed, **kwargs)
+    if cell.algo in ("gaifo", "gail"):
+        kwargs.setdefault("allow_variable_horizon", True)
+    if cell.algo == "gail":
+        assert prepared is not None
+        cls = _gail_with_actions()
+        demos = prepared["full"]
+    else:
+        cls = getattr(sail_sb3, cell.algo.upper())
     return cls(
         "MlpPolicy",
         resolve_env_id(cell.env),
         demonstrations=demos,
         seed=cell.seed,
-        **dict(cell.kwargs),
+        **kwargs,
     )
+
+
+def _stat(stats: dict[str, Any], name: str) -> float | None:
+    value = stats.get(name)
+    return None if value is None else float(value)
 
 
 def run_cell(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
@@ -101,12 +207,15 @@ def run_cell(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
     from stable_baselines3.common.callbacks import BaseCallback
 
     torch.set_num_threads(1)
-    demos = load_demonstrations(prepared["demos"])
+    demos = load_demonstrations(prepared["demos"])  # observations only
     rand, teach = prepared["random"], prepared["teacher"]
     curve: list[dict[str, float]] = []
 
     class Curve(BaseCallback):
-        """Learning curve on held-out seeds; its own evaluation time is not counted."""
+        """Learning curve on held-out seeds; its own evaluation time is not counted.
+
+        Each point also holds the algorithm's latest D accuracy and G loss, when it has them.
+        """
 
         def __init__(self) -> None:
             super().__init__()
@@ -121,23 +230,28 @@ def run_cell(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
                     self.model, cell.env, n_episodes=cell.curve_episodes, seed=CURVE_SEED
                 )
                 self.eval_time += time.perf_counter() - start
-                curve.append(
-                    {
-                        "timesteps": self.num_timesteps,
-                        "wall_s": round(wall, 2),
-                        "aer": res.mean_return,
-                        "p": performance(res.mean_return, rand, teach),
-                    }
-                )
+                point: dict[str, Any] = {
+                    "timesteps": self.num_timesteps,
+                    "wall_s": round(wall, 2),
+                    "aer": res.mean_return,
+                    "p": performance(res.mean_return, rand, teach),
+                }
+                latest = getattr(model, "last_train_stats", {}) or {}
+                for name in ("discriminator_accuracy", "generator_loss"):
+                    if _stat(latest, name) is not None:
+                        point[name] = _stat(latest, name)
+                curve.append(point)
             return True
 
-    model = _make_algo(cell, demos)
+    cell_start = time.perf_counter()
+    model = _make_algo(cell, demos, prepared)
     cb = Curve()
     start = time.perf_counter()
     model.learn(cell.timesteps, callback=cb)
     train_wall = time.perf_counter() - start - cb.eval_time
     res = evaluate(model, cell.env, n_episodes=cell.eval_episodes)
     stats = getattr(model, "last_train_stats", {})
+    history = getattr(model, "train_history", None)
     return {
         "key": cell.key,
         **{k: v for k, v in dataclasses.asdict(cell).items() if k != "kwargs"},
@@ -150,11 +264,24 @@ def run_cell(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
         "teacher_return": teach,
         "env_steps": int(model.num_timesteps),
         "train_wall_s": round(train_wall, 2),
+        "cell_wall_s": round(time.perf_counter() - cell_start, 2),
         "iterations": getattr(model, "_iteration", None),
         "final_stats": stats,
+        "d_accuracy": _stat(stats, "discriminator_accuracy"),
+        "g_loss": _stat(stats, "generator_loss"),
+        "teacher_std": prepared.get("teacher_std"),
         "curve": curve,
+        "train_history": _thin(history) if history else None,
         "versions": versions(),
     }
+
+
+def _thin(history: list[dict[str, float]], n: int = 100) -> list[dict[str, float]]:
+    """At most ``n`` evenly spaced entries of a per-round history (the last one included)."""
+    if len(history) <= n:
+        return list(history)
+    idx = np.unique(np.linspace(0, len(history) - 1, n).round().astype(int))
+    return [history[i] for i in idx]
 
 
 def finished_keys(path: Path) -> set[str]:
@@ -173,7 +300,7 @@ def run_cells(
     cells: Iterable[Cell], out: Path, *, workers: int = 1, cache: Path | None = None
 ) -> list[dict[str, Any]]:
     """Run the cells not yet in ``out`` (JSONL), ``workers`` processes at a time."""
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     out.parent.mkdir(parents=True, exist_ok=True)
     cache = cache or out.parent / "data"
@@ -184,18 +311,42 @@ def run_cells(
         for c in todo
     }
     jobs = [(c, prepared[(c.env, c.n_demos, c.teacher)]) for c in todo]
-    records = []
+    records: list[dict[str, Any]] = []
+    failures: list[tuple[str, BaseException]] = []
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        for record in pool.map(_worker, jobs):
-            with out.open("a") as f:
-                f.write(json.dumps(record) + "\n")
-            print(
-                f"{record['key']}: P={record['p']:.3f} AER={record['aer']:.1f} "
-                f"steps={record['env_steps']} wall={record['train_wall_s']}s",
-                flush=True,
-            )
-            records.append(record)
+
+    def done(cell: Cell, record: dict[str, Any] | None, error: BaseException | None) -> None:
+        if error is not None:
+            failures.append((cell.key, error))
+            print(f"{cell.key}: FAILED: {type(error).__name__}: {error}", flush=True)
+            return
+        assert record is not None
+        with out.open("a") as f:
+            f.write(json.dumps(record) + "\n")
+        print(
+            f"{record['key']}: P={record['p']:.3f} AER={record['aer']:.1f} "
+            f"steps={record['env_steps']} wall={record['train_wall_s']}s",
+            flush=True,
+        )
+        records.append(record)
+
+    if workers <= 1:  # in this process: same records, simpler tracebacks
+        for job in jobs:
+            try:
+                done(job[0], _worker(job), None)
+            except Exception as exc:  # one failed cell must not stop a long grid
+                done(job[0], None, exc)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(_worker, job): job[0] for job in jobs}
+            for future in as_completed(futures):
+                error = future.exception()
+                done(futures[future], None if error else future.result(), error)
+    if failures:
+        keys = ", ".join(k for k, _ in failures)
+        raise RuntimeError(
+            f"{len(failures)} cell(s) failed (the others were recorded): {keys}"
+        ) from failures[0][1]
     return records
 
 

@@ -12,12 +12,18 @@ from sail_sb3.version import __version__
 
 if TYPE_CHECKING:
     from sail_sb3.bco import BCO
+    from sail_sb3.gaifo import GAIFO
     from sail_sb3.iupe import IUPE
     from sail_sb3.sail import SAIL
 
-__all__ = ["BCO", "IUPE", "SAIL", "__version__"]
+__all__ = ["BCO", "GAIFO", "IUPE", "SAIL", "__version__"]
 
-_ALGORITHMS = {"SAIL": "sail_sb3.sail", "BCO": "sail_sb3.bco", "IUPE": "sail_sb3.iupe"}
+_ALGORITHMS = {
+    "SAIL": "sail_sb3.sail",
+    "BCO": "sail_sb3.bco",
+    "IUPE": "sail_sb3.iupe",
+    "GAIFO": "sail_sb3.gaifo",
+}
 
 
 def __getattr__(name: str) -> Any:

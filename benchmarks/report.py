@@ -1,0 +1,440 @@
+"""Render the benchmark grid (``benchmarks.run``) as the paper's tables, beside its numbers.
+
+    python -m benchmarks.report [--results benchmarks/results/grid.jsonl]
+                                [--out benchmarks/results/report.md]
+
+Writes a Markdown report with
+
+* Table I: algorithm x env, AER and P (ours beside the paper's);
+* Table II: SAIL's P by number of teacher trajectories;
+* Table III: SAIL's discriminator accuracy, generator loss and P;
+* in words, every (env, baseline) where SAIL does not beat the baseline;
+* PNG plots next to the report: P against env steps per env and algorithm (records'
+  ``curve``), and D accuracy / G loss over env steps where recorded.
+
+Every number in the report is computed from the JSONL records, except those of
+:data:`PAPER`, which are copied from the paper.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter, defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks.harness import RESULTS_DIR, load_records
+from sail_sb3.common.compat import canonical_env_name
+from sail_sb3.evaluation import performance
+
+ENVS = ("CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander")
+
+#: The paper's published numbers (Monteiro, Gavenski, Meneguzzi, Barros, "Self-Supervised
+#: Adversarial Imitation Learning", papers/sail-paper.tex). They are data from the paper, not
+#: our measurements. ``None`` where the paper prints no value.
+PAPER: dict[str, Any] = {
+    # Table I ("SAIL and baselines results for all environments", label tab:results):
+    # algorithm -> env -> (AER mean, AER std, P).
+    "table1": {
+        "Random": {
+            "CartPole-v1": (21.92, None, 0.0),
+            "MountainCar-v0": (-200.0, 0.0, 0.0),
+            "Acrobot-v1": (-499.36, None, 0.0),
+            "LunarLander": (-170.47, None, 0.0),
+        },
+        "Expert": {
+            "CartPole-v1": (500.0, 0.0, 1.0),
+            "MountainCar-v0": (-98.03, 8.17, 1.0),
+            "Acrobot-v1": (-74.85, 8.61, 1.0),
+            "LunarLander": (256.79, 21.38, 1.0),
+        },
+        "bc": {
+            "CartPole-v1": (218.53, 160.71, 0.37),
+            "MountainCar-v0": (-102.06, 4.23, 0.97),
+            "Acrobot-v1": (-80.21, 3.61, 0.99),
+            "LunarLander": (63.05, 79.50, 0.63),
+        },
+        "gail": {
+            "CartPole-v1": (302.03, 158.96, 0.41),
+            "MountainCar-v0": (-200.0, 0.0, 0.0),
+            "Acrobot-v1": (-274.27, 116.85, 0.54),
+            "LunarLander": (120.21, 28.03, 0.66),
+        },
+        "gaifo": {
+            "CartPole-v1": (500.0, 0.0, 1.0),
+            "MountainCar-v0": (-200.0, 0.0, 0.0),
+            "Acrobot-v1": (-128.20, 15.88, 0.85),
+            "LunarLander": (200.0, 29.95, 0.86),
+        },
+        "iupe": {
+            "CartPole-v1": (500.0, 0.0, 1.0),
+            "MountainCar-v0": (-166.97, 18.34, 0.32),
+            "Acrobot-v1": (-75.65, 12.85, 1.0),
+            "LunarLander": (-81.34, 74.5, 0.21),
+        },
+        "sail": {
+            "CartPole-v1": (500.0, 0.0, 1.0),
+            "MountainCar-v0": (-99.35, 1.84, 0.99),
+            "Acrobot-v1": (-78.84, 0.41, 0.99),
+            "LunarLander": (183.62, 5.63, 0.83),
+        },
+    },
+    # Table II ("Results for SAIL with different sample sizes", label tab:efficiency):
+    # env -> trajectories -> (P, AER avg, AER min, AER max, SD). The CartPole 1-trajectory
+    # AER avg reads 1.55 in the paper (inconsistent with its P of 0.55); copied as printed.
+    "table2": {
+        "CartPole-v1": {
+            1: (0.55, 1.55, 86.23, 457.30, 133.98),
+            25: (1.0, 500.0, 500.0, 500.0, 0.0),
+            50: (1.0, 500.0, 500.0, 500.0, 0.0),
+            75: (1.0, 500.0, 500.0, 500.0, 0.0),
+            100: (1.0, 500.0, 500.0, 500.0, 0.0),
+        },
+        "MountainCar-v0": {
+            1: (0.0, -200.0, -200.0, -200.0, 0.0),
+            25: (0.87, -109.96, -114.40, -103.60, 4.21),
+            50: (0.96, -101.78, -103.70, -99.11, 2.02),
+            75: (0.99, -99.35, -102.10, -97.38, 1.84),
+            100: (0.98, -101.31, -109.90, -97.87, 4.93),
+        },
+        "Acrobot-v1": {
+            1: (0.98, -87.47, -112.20, -77.75, 14.03),
+            25: (0.99, -77.95, -79.75, -76.78, 1.16),
+            50: (0.99, -79.33, -80.33, -78.23, 0.96),
+            75: (0.99, -78.84, -79.46, -78.46, 0.41),
+            100: (0.99, -79.36, -80.72, -76.43, 1.73),
+        },
+        "LunarLander": {
+            1: (0.31, -30.13, -76.95, 55.28, 52.28),
+            25: (0.86, 196.50, 148.0, 242.20, 36.86),
+            50: (0.83, 133.19, -24.84, 207.30, 98.04),
+            75: (0.83, 183.62, 175.20, 188.90, 5.63),
+            100: (0.81, 151.26, 10.72, 204.50, 79.45),
+        },
+    },
+    # Table III ("Discriminator's accuracy, Generator's loss and Policy's performance",
+    # label tab:mimic): env -> (D accuracy %, its std, G loss, P).
+    "table3": {
+        "CartPole-v1": (49.44, 1.12, 0.0015, 1.0),
+        "MountainCar-v0": (49.76, 0.83, 0.0029, 0.98),
+        "Acrobot-v1": (50.13, 3.21, 0.8685, 0.99),
+        "LunarLander": (49.08, 1.28, 0.0308, 0.81),
+    },
+}
+
+#: Display names; the paper has no "equal-budget"/"own-budget" split.
+NAMES = {"sail": "SAIL", "iupe": "IUPE", "bco": "BCO", "gaifo": "GAIfO", "bc": "BC", "gail": "GAIL"}
+ORDER = ("bc", "gail", "gaifo", "bco", "iupe", "sail")
+
+
+def _fmt(x: float | None, digits: int = 2) -> str:
+    return "-" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
+
+
+def _label(algo: str, variant: str) -> str:
+    name = NAMES.get(algo, algo)
+    return name if variant == "default" else f"{name} ({variant})"
+
+
+def _groups(records: list[dict[str, Any]]) -> dict[tuple[str, str, str, int], list[dict]]:
+    out: dict[tuple[str, str, str, int], list[dict]] = defaultdict(list)
+    for r in records:
+        out[(r["algo"], r["variant"], canonical_env_name(r["env"]), int(r["n_demos"]))].append(r)
+    return out
+
+
+def _mean(values: list[float]) -> float:
+    return float(np.mean(values)) if values else float("nan")
+
+
+def _std(values: list[float]) -> float:
+    return float(np.std(values)) if values else float("nan")
+
+
+def main_demos(records: list[dict[str, Any]]) -> int | None:
+    """The trajectory count shared by the most algorithms (Table I's), ties to the smaller."""
+    by_n: Counter[int] = Counter()
+    for n in {int(r["n_demos"]) for r in records}:
+        by_n[n] = len({(r["algo"], r["variant"]) for r in records if r["n_demos"] == n})
+    if not by_n:
+        return None
+    return sorted(by_n.items(), key=lambda kv: (-kv[1], kv[0]))[0][0]
+
+
+def _envs(records: list[dict[str, Any]]) -> list[str]:
+    present = {canonical_env_name(r["env"]) for r in records}
+    return [e for e in ENVS if e in present] + sorted(present - set(ENVS))
+
+
+def table1(records: list[dict[str, Any]], n: int) -> tuple[list[str], list[str]]:
+    """Table I rows and the sentences on where SAIL does not beat a baseline."""
+    groups = _groups(records)
+    envs = _envs(records)
+    head = "| algorithm | runs | " + " | ".join(
+        f"{e} AER (ours) | {e} P (ours) | {e} P (paper)" for e in envs
+    )
+    lines = [head + " |", "|---|---|" + "---|---|---|" * len(envs)]
+    for ref in ("Random", "Expert"):
+        cells = []
+        for e in envs:
+            rs = [r for r in records if canonical_env_name(r["env"]) == e]
+            key = "random_return" if ref == "Random" else "teacher_return"
+            ours = rs[0][key] if rs else None
+            paper = PAPER["table1"][ref].get(e)
+            p_ours = (
+                performance(ours, rs[0]["random_return"], rs[0]["teacher_return"]) if rs else None
+            )
+            cells.append(f"{_fmt(ours)} | {_fmt(p_ours)} | ")
+            cells[-1] += _fmt(paper[2]) if paper else "-"
+        lines.append(f"| {ref} (measured) | - | " + " | ".join(cells) + " |")
+    variants = sorted(
+        {(a, v) for (a, v, _, m) in groups if m == n},
+        key=lambda av: (ORDER.index(av[0]) if av[0] in ORDER else 99, av[1]),
+    )
+    p_of: dict[tuple[str, str, str], float] = {}
+    for algo, variant in variants:
+        cells, runs = [], 0
+        for e in envs:
+            rs = groups.get((algo, variant, e, n), [])
+            runs = max(runs, len(rs))
+            aers, ps = [r["aer"] for r in rs], [r["p"] for r in rs]
+            paper = PAPER["table1"].get(algo, {}).get(e)
+            if rs:
+                p_of[(algo, variant, e)] = _mean(ps)
+                cells.append(
+                    f"{_fmt(_mean(aers))} ± {_fmt(_std(aers))} | {_fmt(_mean(ps))} | "
+                    f"{_fmt(paper[2]) if paper else '-'}"
+                )
+            else:
+                cells.append(f"- | - | {_fmt(paper[2]) if paper else '-'}")
+        lines.append(f"| {_label(algo, variant)} | {runs} | " + " | ".join(cells) + " |")
+    words = []
+    for e in envs:
+        sail = p_of.get(("sail", "default", e))
+        if sail is None:
+            words.append(f"- {e}: no SAIL runs at {n} trajectories.")
+            continue
+        for algo, variant in variants:
+            if algo == "sail" or (algo, variant, e) not in p_of:
+                continue
+            other = p_of[(algo, variant, e)]
+            if sail <= other:
+                words.append(
+                    f"- {e}: SAIL (P {_fmt(sail)}) does **not** beat {_label(algo, variant)} "
+                    f"(P {_fmt(other)})."
+                )
+    if not words:
+        words.append("- SAIL's mean P beats every baseline on every env measured.")
+    return lines, words
+
+
+def table2(records: list[dict[str, Any]]) -> list[str]:
+    groups = _groups(records)
+    envs = _envs(records)
+    counts = sorted({int(r["n_demos"]) for r in records if r["algo"] == "sail"})
+    lines = [
+        "| env | trajectories | runs | P (ours) | AER avg | AER min | AER max | SD "
+        "| P (paper) | AER avg (paper) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for e in envs:
+        for n in counts:
+            rs = groups.get(("sail", "default", e, n), [])
+            paper = PAPER["table2"].get(e, {}).get(n)
+            if not rs and paper is None:
+                continue
+            aers = [r["aer"] for r in rs]
+            lines.append(
+                f"| {e} | {n} | {len(rs)} | {_fmt(_mean([r['p'] for r in rs]))} | "
+                f"{_fmt(_mean(aers))} | {_fmt(min(aers) if aers else None)} | "
+                f"{_fmt(max(aers) if aers else None)} | {_fmt(_std(aers))} | "
+                f"{_fmt(paper[0]) if paper else '-'} | {_fmt(paper[1]) if paper else '-'} |"
+            )
+    return lines
+
+
+def table3(records: list[dict[str, Any]], n: int) -> list[str]:
+    groups = _groups(records)
+    lines = [
+        "| env | runs | D accuracy % (ours) | G loss (ours) | P (ours) | D accuracy % (paper) "
+        "| G loss (paper) | P (paper) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for e in _envs(records):
+        rs = groups.get(("sail", "default", e, n), [])
+        d = [100 * r["d_accuracy"] for r in rs if r.get("d_accuracy") is not None]
+        g = [r["g_loss"] for r in rs if r.get("g_loss") is not None]
+        paper = PAPER["table3"].get(e)
+        lines.append(
+            f"| {e} | {len(rs)} | {_fmt(_mean(d))} ± {_fmt(_std(d))} | {_fmt(_mean(g), 4)} | "
+            f"{_fmt(_mean([r['p'] for r in rs]))} | "
+            + (
+                f"{_fmt(paper[0])} ± {_fmt(paper[1])} | {_fmt(paper[2], 4)} | {_fmt(paper[3])} |"
+                if paper
+                else "- | - | - |"
+            )
+        )
+    return lines
+
+
+def _mean_curve(rs: list[dict[str, Any]], field: str) -> tuple[np.ndarray, np.ndarray]:
+    """Mean of ``field`` over runs at each curve point index (points are at fixed steps)."""
+    by_step: dict[int, list[tuple[float, float]]] = defaultdict(list)
+    for r in rs:
+        points = [p for p in (r.get("curve") or []) if p.get(field) is not None]
+        for i, p in enumerate(points):
+            by_step[i].append((p["timesteps"], p[field]))
+    idx = sorted(by_step)
+    x = np.array([np.mean([t for t, _ in by_step[i]]) for i in idx])
+    y = np.array([np.mean([v for _, v in by_step[i]]) for i in idx])
+    return x, y
+
+
+def plots(records: list[dict[str, Any]], out_dir: Path, n: int | None) -> list[Path]:
+    """P against env steps per env (all algorithms); D accuracy / G loss where recorded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written: list[Path] = []
+    groups = _groups(records)
+    for e in _envs(records):
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for (algo, variant, env, m), rs in sorted(groups.items()):
+            if env != e or (n is not None and m != n):
+                continue
+            x, y = _mean_curve(rs, "p")
+            final_x = _mean([r["env_steps"] for r in rs])
+            final_y = _mean([r["p"] for r in rs])
+            if algo == "bc":  # no env steps: its final P as a horizontal line
+                ax.axhline(final_y, ls="--", lw=1, label=f"{_label(algo, variant)} (final)")
+                continue
+            (line,) = ax.plot(
+                np.append(x, final_x),
+                np.append(y, final_y),
+                marker=".",
+                label=_label(algo, variant),
+            )
+            ax.plot([final_x], [final_y], marker="*", ms=10, color=line.get_color())
+        ax.axhline(1.0, color="grey", lw=0.5)
+        ax.axhline(0.0, color="grey", lw=0.5)
+        ax.set_xlabel("env steps")
+        ax.set_ylabel("P (curve: held-out curve seeds; star: final, evaluation seeds)")
+        ax.set_title(f"{e}: P against env steps" + (f" ({n} trajectories)" if n else ""))
+        ax.legend(fontsize=7)
+        path = out_dir / f"p_vs_steps_{e}.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        written.append(path)
+
+        series = []
+        for (algo, variant, env, m), rs in sorted(groups.items()):
+            if env != e or (n is not None and m != n):
+                continue
+            for field in ("discriminator_accuracy", "generator_loss"):
+                x, y = _mean_curve(rs, field)
+                if len(x) == 0 and any(r.get("train_history") for r in rs):
+                    hist = [h for h in rs[0]["train_history"] if h.get(field) is not None]
+                    x = np.array([h["timesteps"] for h in hist])
+                    y = np.array([h[field] for h in hist])
+                if len(x):
+                    series.append((field, _label(algo, variant), x, y))
+        if series:
+            fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+            for field, label, x, y in series:
+                axes[0 if field == "discriminator_accuracy" else 1].plot(
+                    x, y, marker=".", label=label
+                )
+            axes[0].set_title(f"{e}: discriminator accuracy")
+            axes[0].axhline(0.5, color="grey", lw=0.5)
+            axes[1].set_title(f"{e}: generator loss (SAIL: G's MSE; GAIL/GAIfO: PPO loss)")
+            for a in axes:
+                a.set_xlabel("env steps")
+                a.legend(fontsize=7)
+            path = out_dir / f"d_g_{e}.png"
+            fig.tight_layout()
+            fig.savefig(path, dpi=100)
+            plt.close(fig)
+            written.append(path)
+    return written
+
+
+def render(results: Path, out: Path) -> str:
+    """Write the report (and its PNGs next to it); returns the Markdown."""
+    records = load_records(results)
+    if not records:
+        raise SystemExit(f"no records in {results}: run `python -m benchmarks.run` first")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    n = main_demos(records)
+    assert n is not None
+    t1, words = table1(records, n)
+    try:
+        pngs = plots(records, out.parent, n)
+        plot_lines = [f"![{p.stem}]({p.name})" for p in pngs]
+    except ImportError:  # matplotlib is optional (installed on the compat stack)
+        plot_lines = ["matplotlib is not installed: no plots (`pip install matplotlib`)."]
+    versions = records[-1].get("versions", {})
+    teachers = sorted({r["teacher"] for r in records})
+    episodes = sorted({r["eval_episodes"] for r in records})
+    text = [
+        "# LfO benchmark report",
+        "",
+        f"Results: `{results}` ({len(records)} runs; teacher kind(s): {', '.join(teachers)}; "
+        f"{', '.join(map(str, episodes))} held-out evaluation episodes per run). Our AER is "
+        "the mean over runs (seeds) ± its std across runs; P = (AER - random) / "
+        "(teacher - random) with the random and teacher returns measured by the same protocol. "
+        "Paper columns are copied from the paper (`PAPER` in benchmarks/report.py), not "
+        "measured. BC and GAIL learn from the teacher's actions; the others from observations "
+        "only. `equal-budget`: the env steps SAIL had; `own-budget`: the baseline's default.",
+        "",
+        f"## Table I: algorithms x environments ({n} trajectories)",
+        "",
+        *t1,
+        "",
+        "Where SAIL does not beat a baseline (mean P over runs):",
+        "",
+        *words,
+        "",
+        "## Table II: SAIL by number of teacher trajectories",
+        "",
+        *table2(records),
+        "",
+        f"## Table III: SAIL's discriminator accuracy, generator loss and P ({n} trajectories)",
+        "",
+        *table3(records, n),
+        "",
+        "D accuracy and G loss are SAIL's `last_train_stats` at the end of training.",
+        "",
+        "## Plots",
+        "",
+        *plot_lines,
+        "",
+        f"Versions (last record): `{versions}`",
+        "",
+    ]
+    md = "\n".join(text)
+    out.write_text(md)
+    return md
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--results", type=Path, default=RESULTS_DIR / "grid.jsonl")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="Markdown report (default: report.md beside it)"
+    )
+    args = parser.parse_args(argv)
+    out = args.out or args.results.parent / "report.md"
+    render(args.results, out)
+    print(f"report written to {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

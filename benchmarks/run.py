@@ -1,0 +1,275 @@
+"""LfO baseline suite: any grid of algorithm x env x seed x number of teacher trajectories.
+
+    python -m benchmarks.run --profile smoke
+    python -m benchmarks.run --profile paper --workers 2
+    python -m benchmarks.run --algos sail,iupe,bco,gaifo,bc,gail \\
+        --envs CartPole-v1,MountainCar-v0,Acrobot-v1,LunarLander --seeds 5 \\
+        --demos 1,25,50,75,100 [--teacher trained|scripted] [--profile smoke|paper] \\
+        [--workers N] [--out benchmarks/results/grid.jsonl]
+
+Algorithms: ``sail``, ``iupe``, ``bco`` (this package, observations only), ``gaifo``
+(imitation's GAIL with a state-only discriminator, observations only), ``bc`` and ``gail``
+(imitation, trained with the teacher's *actions*). ``gaifo``, ``bc`` and ``gail`` need
+``imitation`` (compat stack); on a stack without it they are skipped with a message.
+
+Budgets: ``gaifo`` and ``gail`` run twice, variant ``equal-budget`` (the env steps SAIL gets on
+that env, rounded up to whole rollouts) and ``own-budget`` (their own, larger default). ``bco``
+uses only its random phase (``|A| x 5000`` steps), ``bc`` no env steps.
+
+Every cell is one JSONL record (see ``benchmarks.harness.run_cell``); finished cells are
+skipped on re-run, so an interrupted grid resumes. Render the tables and plots with
+``python -m benchmarks.report``.
+
+Profiles:
+
+* ``smoke``: tiny budgets, 1 seed, CartPole + Acrobot, 5 trajectories, 10 evaluation
+  episodes; end to end in about a minute on one core (checks the plumbing, not quality).
+* ``paper``: the paper's protocol, sized for a 2-core machine in about 90 minutes (144 cells,
+  estimated ~95 min with ``--workers 2``; see ``PAPER_ESTIMATE`` for how): 4 envs, 3 seeds
+  (the paper's 5 would take ~160 min), 100 held-out evaluation episodes; Table I at 25
+  trajectories for every algorithm, Table II for SAIL at 1, 25, 50, 75, 100; SAIL/IUPE get
+  30k env steps (60k on LunarLander), GAIL/GAIfO the same (equal-budget) and 80k (120k)
+  (own-budget).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
+from sail_sb3.common.compat import canonical_env_name, imitation_available
+
+ALGOS = ("sail", "iupe", "bco", "gaifo", "bc", "gail")
+NEEDS_IMITATION = ("gaifo", "bc", "gail")
+ENVS = ("CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander")
+N_ACTIONS = {"CartPole-v1": 2, "MountainCar-v0": 3, "Acrobot-v1": 3, "LunarLander": 4}
+
+
+@dataclasses.dataclass(frozen=True)
+class Profile:
+    """Defaults of a grid; command-line options override them.
+
+    Attributes:
+        envs, algos, seeds: the grid.
+        demos: trajectory counts of SAIL (Table II).
+        baseline_demos: trajectory counts of the other algorithms (Table I).
+        lfo_budget: env steps of SAIL and IUPE per env (also GAIL/GAIfO's equal budget).
+        adversarial_budget: GAIL/GAIfO's own budget per env.
+        bco_random_per_action: BCO's random phase, ``|A| x`` this many steps.
+        kwargs: constructor arguments per algorithm.
+        eval_episodes: held-out evaluation episodes per record (and for the references).
+        curve_freq, curve_episodes: learning-curve evaluation every this many env steps.
+    """
+
+    envs: tuple[str, ...]
+    algos: tuple[str, ...]
+    seeds: int
+    demos: tuple[int, ...]
+    baseline_demos: tuple[int, ...]
+    lfo_budget: dict[str, int]
+    adversarial_budget: dict[str, int]
+    bco_random_per_action: int
+    kwargs: dict[str, dict[str, Any]]
+    eval_episodes: int
+    curve_freq: int
+    curve_episodes: int
+
+
+_SMOKE_LFO = dict(n_random_steps=1000, n_steps=500, policy_gradient_steps=20, idm_gradient_steps=20)
+
+PROFILES: dict[str, Profile] = {
+    "smoke": Profile(
+        envs=("CartPole-v1", "Acrobot-v1"),
+        algos=ALGOS,
+        seeds=1,
+        demos=(5,),
+        baseline_demos=(5,),
+        lfo_budget={env: 2000 for env in ENVS},
+        adversarial_budget={env: 4096 for env in ENVS},
+        bco_random_per_action=500,
+        kwargs={
+            "sail": {**_SMOKE_LFO, "disc_gradient_steps": 2},
+            "iupe": dict(_SMOKE_LFO),
+            "bco": {"policy_gradient_steps": 20, "idm_gradient_steps": 20},
+            "gaifo": {"demo_batch_size": 256, "n_disc_updates_per_round": 2},
+            "gail": {"demo_batch_size": 256, "n_disc_updates_per_round": 2},
+            "bc": {"n_batches": 100},
+        },
+        eval_episodes=10,
+        curve_freq=1000,
+        curve_episodes=3,
+    ),
+    "paper": Profile(
+        envs=ENVS,
+        algos=ALGOS,
+        seeds=3,
+        demos=(1, 25, 50, 75, 100),
+        baseline_demos=(25,),
+        lfo_budget={
+            "CartPole-v1": 30_000,
+            "MountainCar-v0": 30_000,
+            "Acrobot-v1": 30_000,
+            "LunarLander": 60_000,
+        },
+        adversarial_budget={
+            "CartPole-v1": 80_000,
+            "MountainCar-v0": 80_000,
+            "Acrobot-v1": 80_000,
+            "LunarLander": 120_000,
+        },
+        bco_random_per_action=5000,
+        kwargs={"bc": {"n_batches": 3000}},
+        eval_episodes=100,
+        curve_freq=10_000,
+        curve_episodes=10,
+    ),
+}
+
+#: How long the paper profile takes, and how that was estimated. Measured on this project's
+#: 2-core "Intel(R) Xeon(R) Processor" machine while another benchmark used one core (so
+#: probably pessimistic), training wall per cell: SAIL CartPole 30k steps 35 s, SAIL
+#: LunarLander 60k 116 s, IUPE CartPole 30k 32 s, GAIfO CartPole 20k 28 s (1.4 ms/step), smoke
+#: cells of BC/BCO under 1 s (paper: 3000 BC batches, |A| x 5000 BCO steps: ~10 s); a
+#: 100-episode evaluation of a CartPole policy at P = 1 takes ~10 s. Extrapolated linearly in
+#: env steps, plus ~13 s of evaluation per classic-control cell and ~30 s per LunarLander cell:
+#: SAIL 60 cells ~4500 s, IUPE 12 cells ~900 s, BCO + BC 24 cells ~360 s, GAIfO and GAIL 48
+#: cells ~2550 s each; about 10,900 core-seconds, 5,450 s on 2 workers, plus ~6 min of
+#: demonstration collection and reference evaluation in the main process: about 95 minutes.
+PAPER_ESTIMATE = "144 cells, about 95 minutes with --workers 2 (see the comment above)"
+
+
+def _csv(text: str) -> list[str]:
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def build_cells(
+    profile: Profile,
+    *,
+    algos: list[str],
+    envs: list[str],
+    seeds: int,
+    demos: list[int] | None,
+    teacher: str,
+    eval_episodes: int | None = None,
+) -> list[Cell]:
+    """The grid's cells, SAIL's (and every shorter) ones first."""
+    episodes = eval_episodes or profile.eval_episodes
+    cells: list[Cell] = []
+
+    def add(algo: str, env: str, seed: int, n: int, steps: int, variant: str = "default") -> None:
+        kwargs = tuple(sorted(profile.kwargs.get(algo, {}).items()))
+        cells.append(
+            Cell(
+                algo=algo,
+                env=env,
+                seed=seed,
+                n_demos=n,
+                timesteps=steps,
+                teacher=teacher,
+                variant=variant,
+                kwargs=kwargs,
+                eval_episodes=episodes,
+                curve_freq=0 if algo in ("bc", "bco") else profile.curve_freq,
+                curve_episodes=profile.curve_episodes,
+            )
+        )
+
+    for algo in algos:
+        for env in envs:
+            name = canonical_env_name(env)
+            lfo = profile.lfo_budget[name]
+            counts = demos or list(profile.demos if algo == "sail" else profile.baseline_demos)
+            for n in counts:
+                for seed in range(seeds):
+                    if algo in ("sail", "iupe"):
+                        add(algo, env, seed, n, lfo)
+                    elif algo == "bco":
+                        add(algo, env, seed, n, N_ACTIONS[name] * profile.bco_random_per_action)
+                    elif algo == "bc":
+                        add(algo, env, seed, n, 0)
+                    else:  # gaifo, gail
+                        own = profile.adversarial_budget[name]
+                        add(algo, env, seed, n, lfo, "equal-budget")
+                        if own != lfo:
+                            add(algo, env, seed, n, own, "own-budget")
+    return cells
+
+
+def _bco_kwargs(cell: Cell) -> Cell:
+    """BCO's random phase is its whole budget."""
+    if cell.algo != "bco":
+        return cell
+    kwargs = dict(cell.kwargs)
+    kwargs.setdefault("n_random_steps", cell.timesteps)
+    return dataclasses.replace(cell, kwargs=tuple(sorted(kwargs.items())))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--profile", default="paper", choices=sorted(PROFILES))
+    parser.add_argument("--algos", default=None, help=f"comma-separated, from {ALGOS}")
+    parser.add_argument("--envs", default=None, help="comma-separated env ids")
+    parser.add_argument("--seeds", type=int, default=None, help="number of seeds (0..n-1)")
+    parser.add_argument(
+        "--demos",
+        default=None,
+        help="comma-separated trajectory counts, for every algorithm (default: the profile's)",
+    )
+    parser.add_argument("--teacher", default="trained", choices=["trained", "scripted"])
+    parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes")
+    parser.add_argument(
+        "--workers", type=int, default=os.cpu_count() or 1, help="parallel processes"
+    )
+    parser.add_argument("--out", type=Path, default=None, help="JSONL results file")
+    parser.add_argument("--dry-run", action="store_true", help="list the cells, run nothing")
+    args = parser.parse_args(argv)
+
+    profile = PROFILES[args.profile]
+    algos = _csv(args.algos) if args.algos else list(profile.algos)
+    unknown = sorted(set(algos) - set(ALGOS))
+    if unknown:
+        parser.error(f"unknown algorithm(s) {unknown}; known: {list(ALGOS)}")
+    if not imitation_available():
+        skipped = [a for a in algos if a in NEEDS_IMITATION]
+        if skipped:
+            print(
+                f"imitation is not installed: skipping {skipped} "
+                "(pip install 'sail-sb3[imitation]', compat stack)",
+                file=sys.stderr,
+            )
+        algos = [a for a in algos if a not in NEEDS_IMITATION]
+    envs = _csv(args.envs) if args.envs else list(profile.envs)
+    demos = [int(d) for d in _csv(args.demos)] if args.demos else None
+    cells = build_cells(
+        profile,
+        algos=algos,
+        envs=envs,
+        seeds=args.seeds or profile.seeds,
+        demos=demos,
+        teacher=args.teacher,
+        eval_episodes=args.episodes,
+    )
+    cells = [_bco_kwargs(c) for c in cells]
+    out = args.out or RESULTS_DIR / (
+        "grid.jsonl" if args.profile == "paper" else "grid-smoke.jsonl"
+    )
+    if args.dry_run:
+        for c in cells:
+            print(c.key, json.dumps(dict(c.kwargs)))
+        print(f"{len(cells)} cells -> {out}")
+        return 0
+    run_cells(cells, out, workers=args.workers)
+    print(f"{len(load_records(out))} records in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

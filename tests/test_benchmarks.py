@@ -1,0 +1,135 @@
+"""The benchmark runner and report: the smoke profile end to end, resumability, the grid.
+
+Runs in-process with the smoke profile's tiny budgets on CartPole only; on the compat stack BC
+and GAIfO (imitation) are included. About a minute on one core.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks import report, run
+from benchmarks.harness import Cell, finished_keys, load_records, prepare, run_cells
+from sail_sb3.common.compat import imitation_available
+from tests.conftest import requires_imitation
+
+ALGOS = "sail,bco,bc,gaifo" if imitation_available() else "sail,iupe,bco"
+
+
+def _lines(path: Path) -> int:
+    return len(path.read_text().splitlines())
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("grid") / "grid.jsonl"
+    argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", ALGOS, "--workers", "1"]
+    assert run.main([*argv, "--out", str(out)]) == 0
+    return out
+
+
+def test_smoke_profile_runs_end_to_end(smoke) -> None:
+    records = load_records(smoke)
+    algos = {r["algo"] for r in records}
+    assert algos == set(ALGOS.split(","))
+    for r in records:
+        assert np.isfinite(r["aer"]) and np.isfinite(r["aer_std"]) and np.isfinite(r["p"])
+        assert r["teacher_return"] > r["random_return"]
+        assert r["eval_episodes"] == 10 and r["seed"] == 0
+        assert "cpu" in r["versions"] and r["train_wall_s"] >= 0
+    sail = next(r for r in records if r["algo"] == "sail")
+    assert sail["d_accuracy"] is not None and sail["g_loss"] is not None
+    assert sail["curve"] and "discriminator_accuracy" in sail["curve"][-1]
+    if imitation_available():
+        gaifo = {r["variant"]: r for r in records if r["algo"] == "gaifo"}
+        assert set(gaifo) == {"equal-budget", "own-budget"}
+        assert gaifo["equal-budget"]["env_steps"] >= sail["env_steps"]
+        assert gaifo["own-budget"]["env_steps"] > gaifo["equal-budget"]["env_steps"]
+        assert next(r for r in records if r["algo"] == "bc")["env_steps"] == 0
+
+
+def test_rerun_skips_finished_cells(smoke) -> None:
+    before = _lines(smoke)
+    argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", ALGOS, "--workers", "1"]
+    assert run.main([*argv, "--out", str(smoke)]) == 0
+    assert _lines(smoke) == before
+
+
+def test_run_cells_skips_a_finished_cell(tmp_path) -> None:
+    cell = Cell(
+        algo="bco",
+        env="CartPole-v1",
+        seed=0,
+        n_demos=2,
+        timesteps=500,
+        teacher="scripted",
+        kwargs=(("idm_gradient_steps", 5), ("n_random_steps", 500), ("policy_gradient_steps", 5)),
+        eval_episodes=2,
+    )
+    out = tmp_path / "one.jsonl"
+    assert len(run_cells([cell], out)) == 1
+    assert finished_keys(out) == {cell.key}
+    assert run_cells([cell], out) == []
+    assert _lines(out) == 1
+
+
+def test_report_renders_tables_and_plots(smoke, tmp_path) -> None:
+    out = tmp_path / "report.md"
+    assert report.main(["--results", str(smoke), "--out", str(out)]) == 0
+    text = out.read_text()
+    for title in ("Table I:", "Table II:", "Table III:", "Where SAIL does not beat", "P (paper)"):
+        assert title in text
+    assert "| SAIL |" in text
+    assert "49.44" in text  # a paper reference number (Table III, CartPole), next to ours
+    pytest.importorskip("matplotlib")
+    pngs = sorted(tmp_path.glob("*.png"))
+    assert any(p.name.startswith("p_vs_steps_CartPole") for p in pngs)
+    assert all(p.stat().st_size > 1000 for p in pngs)
+
+
+def test_paper_grid_shape() -> None:
+    profile = run.PROFILES["paper"]
+    cells = run.build_cells(
+        profile,
+        algos=list(run.ALGOS),
+        envs=list(run.ENVS),
+        seeds=profile.seeds,
+        demos=None,
+        teacher="trained",
+    )
+    keys = [c.key for c in cells]
+    assert len(keys) == len(set(keys))
+    sail = {c.env: c.timesteps for c in cells if c.algo == "sail"}
+    for c in cells:
+        if c.algo in ("gaifo", "gail"):
+            expected = sail[c.env] if c.variant == "equal-budget" else None
+            assert c.variant in ("equal-budget", "own-budget")
+            assert expected is None or c.timesteps == expected
+            if c.variant == "own-budget":
+                assert c.timesteps > sail[c.env]
+        if c.algo == "bc":
+            assert c.timesteps == 0
+        assert c.eval_episodes == 100
+    assert {c.n_demos for c in cells if c.algo == "sail"} == {1, 25, 50, 75, 100}
+    assert {c.n_demos for c in cells if c.algo != "sail"} == {25}
+
+
+@requires_imitation
+def test_full_npz_keeps_the_teacher_actions(tmp_path) -> None:
+    from benchmarks.harness import load_transitions_with_actions
+    from sail_sb3.demos import collect_trajectories
+    from sail_sb3.teachers import scripted_teacher
+
+    prepared = prepare("CartPole-v1", 2, "scripted", 2, tmp_path)
+    tr = load_transitions_with_actions(prepared["full"])
+    trajs = collect_trajectories(scripted_teacher("CartPole-v1"), "CartPole-v1", 2)
+    np.testing.assert_array_equal(tr.acts, np.concatenate([t.acts for t in trajs]))
+    np.testing.assert_array_equal(tr.next_obs[: len(trajs[0])], trajs[0].obs[1:])
+    assert tr.dones.sum() == sum(t.terminal for t in trajs)
+    with np.load(prepared["demos"]) as obs_only:
+        assert "acts" not in obs_only
+    assert json.loads((tmp_path / "CartPole-v1-scripted-refs-2.json").read_text())["teacher"] > 0

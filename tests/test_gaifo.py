@@ -1,0 +1,121 @@
+"""GAIfO (imitation's GAIL with a state-only discriminator): construction, training, save/load.
+
+Needs ``imitation`` (compat stack) except the import tests. The learning test asserts a weak
+threshold (P >= 0.3 on CartPole after 20k steps, fixed seed, about 30 s on one core); the
+benchmark (``benchmarks.run``) measures GAIfO properly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import sail_sb3
+import sail_sb3.gaifo.gaifo as gaifo_module
+from sail_sb3.demos import collect_trajectories, load_demonstrations
+from sail_sb3.evaluation import evaluate, performance, random_return
+from sail_sb3.gaifo import GAIFO, GAIfO, placeholder_transitions
+from sail_sb3.teachers import scripted_teacher
+from tests.conftest import requires_imitation
+
+ENV = "CartPole-v1"
+TINY = dict(n_envs=2, demo_batch_size=64, n_disc_updates_per_round=2, gen_kwargs={"batch_size": 64})
+
+
+@pytest.fixture(scope="module")
+def demos() -> list:
+    return collect_trajectories(scripted_teacher(ENV), ENV, 3)
+
+
+def test_exported_and_importable_without_imitation() -> None:
+    assert sail_sb3.GAIFO is GAIFO is GAIfO
+    assert "GAIFO" in sail_sb3.__all__
+
+
+def test_construction_without_imitation_names_the_extra(monkeypatch, demos) -> None:
+    monkeypatch.setattr(gaifo_module, "imitation_available", lambda: False)
+    with pytest.raises(ImportError, match=r"pip install sail-sb3\[imitation\]"):
+        GAIFO("MlpPolicy", ENV, demonstrations=demos)
+
+
+@requires_imitation
+def test_trains_a_tiny_budget(demos) -> None:
+    model = GAIFO(
+        "MlpPolicy", ENV, demonstrations=demos, seed=0, allow_variable_horizon=True, **TINY
+    )
+    model.learn(500)
+    assert model.num_timesteps >= 500  # whole rollouts of n_envs * n_steps = 64 steps
+    assert model.num_timesteps % 64 == 0
+    assert 0.0 <= model.last_train_stats["discriminator_accuracy"] <= 1.0
+    assert np.isfinite(model.last_train_stats["generator_loss"])
+    assert len(model.train_history) == model.num_timesteps // 64
+    obs = np.zeros((3, 4), dtype=np.float32)
+    actions, _ = model.predict(obs, deterministic=True)
+    assert actions.shape == (3,)
+    assert model.policy is model.gen_algo.policy
+
+
+@requires_imitation
+def test_needs_demonstrations_and_a_known_generator(demos) -> None:
+    with pytest.raises(ValueError, match="demonstrations"):
+        GAIFO("MlpPolicy", ENV)
+    with pytest.raises(ValueError, match="gen_algo"):
+        GAIFO("MlpPolicy", ENV, demonstrations=demos, gen_algo="dqn")
+
+
+@requires_imitation
+def test_variable_horizon_is_refused_unless_allowed(demos) -> None:
+    model = GAIFO("MlpPolicy", ENV, demonstrations=demos, seed=0, **TINY)
+    with pytest.raises(ValueError, match="horizon"):
+        model.learn(500)
+
+
+@requires_imitation
+def test_reward_net_ignores_actions(demos) -> None:
+    model = GAIFO(
+        "MlpPolicy", ENV, demonstrations=demos, seed=0, allow_variable_horizon=True, **TINY
+    )
+    model.learn(256)  # move the weights and the running normalisation off their initial values
+    assert not model.reward_net.use_action
+    tr = placeholder_transitions(load_demonstrations(demos), model.action_space)
+    assert np.all(tr.acts == 0)  # placeholders, never the teacher's actions
+    rewards = [
+        model.trainer.reward_train.predict_processed(tr.obs, acts, tr.next_obs, tr.dones)
+        for acts in (tr.acts, np.ones_like(tr.acts), np.asarray(demos[0].acts[:1]).repeat(len(tr)))
+    ]
+    np.testing.assert_array_equal(rewards[0], rewards[1])
+    np.testing.assert_array_equal(rewards[0], rewards[2])
+    changed = model.trainer.reward_train.predict_processed(
+        tr.obs, tr.acts, tr.next_obs + 1.0, tr.dones
+    )
+    assert not np.allclose(changed, rewards[0])  # but it does read (s, s')
+
+
+@requires_imitation
+def test_save_load_predict_round_trip(demos, tmp_path) -> None:
+    model = GAIFO(
+        "MlpPolicy", ENV, demonstrations=demos, seed=0, allow_variable_horizon=True, **TINY
+    )
+    model.learn(256)
+    path = model.save(tmp_path / "gaifo")
+    assert path.suffix == ".zip"
+    loaded = GAIFO.load(path)
+    obs = np.random.default_rng(0).normal(size=(16, 4)).astype(np.float32)
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
+    assert type(loaded) is type(model.gen_algo)
+    assert evaluate(loaded, ENV, n_episodes=2).n_episodes == 2
+
+
+@requires_imitation
+def test_learns_cartpole(demos) -> None:
+    teacher_demos = collect_trajectories(scripted_teacher(ENV), ENV, 10)
+    model = GAIFO(
+        "MlpPolicy", ENV, demonstrations=teacher_demos, seed=0, allow_variable_horizon=True
+    )
+    model.learn(20_000)
+    aer = evaluate(model, ENV, n_episodes=20).mean_return
+    rand = random_return(ENV, n_episodes=20).mean_return
+    teacher = evaluate(scripted_teacher(ENV), ENV, n_episodes=20).mean_return
+    assert performance(aer, rand, teacher) >= 0.3
