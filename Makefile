@@ -37,4 +37,4 @@ docs-serve: .venv-latest/.installed
 	.venv-latest/bin/mkdocs serve
 
 clean:
-	rm -rf .venv-compat .venv-latest site build *.egg-info
+	rm -rf .venv-compat .venv-latest site build artifacts *.egg-info
