@@ -1,0 +1,634 @@
+"""Teachers (experts) for the paper's environments: scripted controllers and trained agents.
+
+Two kinds of teacher are available:
+
+* **scripted**: hand-written controllers (:class:`ScriptedTeacher`), deterministic and
+  instantaneous to build. Only controllers that reach their environment's band
+  (:data:`TEACHER_BANDS`) on 100 held-out evaluation episodes are shipped.
+* **trained**: Stable-Baselines3 agents trained with rl-zoo3's published hyper-parameters
+  (:data:`TEACHER_CONFIGS`, :func:`train_teacher`). Trained zips are looked up in the cache
+  directory (:func:`teacher_cache_dir`) and then in the repository's committed
+  ``benchmarks/teachers/`` folder.
+
+Saved zips load on both supported stacks (gymnasium 0.29 / SB3 2.2 and gymnasium 1.x / SB3
+2.9) whichever stack saved them: :func:`load_sb3_teacher` replaces every pickled object that
+differs between the stacks (schedules, spaces, rollout bookkeeping) with fresh ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import types
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+
+import sail_sb3
+from sail_sb3.common.compat import canonical_env_name, make_env, resolve_env_id
+
+__all__ = [
+    "TEACHER_BANDS",
+    "TEACHER_CONFIGS",
+    "TEACHER_DIR_ENV_VAR",
+    "LinearSchedule",
+    "ScriptedTeacher",
+    "TeacherConfig",
+    "available_scripted_teachers",
+    "committed_teacher_dir",
+    "load_sb3_teacher",
+    "load_teacher",
+    "scripted_teacher",
+    "teacher_cache_dir",
+    "teacher_path",
+    "train_teacher",
+]
+
+#: Minimum mean return (100 held-out episodes of :func:`sail_sb3.evaluation.evaluate`) a
+#: teacher must reach, keyed by canonical environment name.
+TEACHER_BANDS: dict[str, float] = {
+    "CartPole-v1": 500.0,
+    "MountainCar-v0": -110.0,
+    "Acrobot-v1": -85.0,
+    "LunarLander": 230.0,
+}
+
+#: Environment variable naming the directory of trained teachers.
+TEACHER_DIR_ENV_VAR = "SAIL_SB3_TEACHER_DIR"
+
+
+# --------------------------------------------------------------------------------------------
+# Scripted teachers
+# --------------------------------------------------------------------------------------------
+
+
+class ScriptedTeacher:
+    """A hand-written controller with Stable-Baselines3's ``predict`` interface.
+
+    Works on a single observation (returns a 0-d action array, as SB3 does for a
+    non-vectorised observation) or on a batch (returns one action per row), so it can be passed
+    to :func:`stable_baselines3.common.evaluation.evaluate_policy`, to
+    :func:`sail_sb3.evaluation.evaluate` and to ``imitation``'s ``rollout`` helpers.
+
+    Args:
+        env_id: environment id the controller is written for (resolved with
+            :func:`~sail_sb3.common.compat.resolve_env_id`).
+        controller: maps one observation (1-D array) to one discrete action.
+        name: a short description of the controller.
+        observation_space: the environment's observation space; built from a fresh
+            environment when omitted.
+        action_space: the environment's action space; built from a fresh environment when
+            omitted.
+
+    Attributes:
+        env_id: the resolved environment id.
+        name: the controller's description.
+        observation_space: the environment's observation space.
+        action_space: the environment's action space.
+    """
+
+    def __init__(
+        self,
+        env_id: str,
+        controller: Callable[[np.ndarray], int],
+        *,
+        name: str = "",
+        observation_space: gym.spaces.Space | None = None,
+        action_space: gym.spaces.Space | None = None,
+    ) -> None:
+        self.env_id = resolve_env_id(env_id)
+        self.controller = controller
+        self.name = name or getattr(controller, "__name__", "scripted")
+        if observation_space is None or action_space is None:
+            env = gym.make(self.env_id)
+            observation_space = observation_space or env.observation_space
+            action_space = action_space or env.action_space
+            env.close()
+        self.observation_space = observation_space
+        self.action_space = action_space
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """Actions for one observation or a batch of observations.
+
+        Args:
+            observation: one observation of shape ``observation_space.shape`` or a batch of
+                shape ``(n, *observation_space.shape)``.
+            state: ignored (the controllers are memoryless); kept for SB3 compatibility.
+            episode_start: ignored; kept for SB3 compatibility.
+            deterministic: ignored (the controllers are deterministic); kept for SB3
+                compatibility.
+
+        Returns:
+            ``(actions, None)``: a 0-d integer array for a single observation, or an ``(n,)``
+            integer array for a batch.
+
+        Raises:
+            ValueError: if the observation's shape matches neither a single observation nor a
+                batch.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        shape = tuple(self.observation_space.shape or ())
+        if obs.shape == shape:
+            return np.asarray(self.controller(obs), dtype=np.int64), None
+        if obs.ndim == len(shape) + 1 and obs.shape[1:] == shape:
+            actions = np.array([self.controller(o) for o in obs], dtype=np.int64)
+            return actions, None
+        raise ValueError(
+            f"observation of shape {obs.shape} matches neither {shape} nor (n, *{shape})"
+        )
+
+    def __call__(
+        self,
+        observations: np.ndarray | dict[str, np.ndarray],
+        states: tuple[np.ndarray, ...] | None = None,
+        episode_starts: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """``imitation``'s policy-callable interface: same as :meth:`predict`.
+
+        Lets the teacher be passed as ``policy`` to ``imitation.data.rollout``'s
+        ``generate_trajectories`` / ``rollout`` (with ``deterministic_policy=False``, the
+        default; the controllers are deterministic anyway).
+
+        Args:
+            observations: a batch of observations.
+            states: ignored.
+            episode_starts: ignored.
+
+        Returns:
+            ``(actions, None)``.
+        """
+        return self.predict(observations, states, episode_starts)
+
+    def __repr__(self) -> str:
+        return f"ScriptedTeacher(env_id={self.env_id!r}, name={self.name!r})"
+
+
+def cartpole_controller(obs: np.ndarray) -> int:
+    """LQR-like linear controller for CartPole: push towards the sign of a state feedback.
+
+    The gains weigh the pole angle most, then its angular velocity, and bring the cart back to
+    the centre through the (non-minimum-phase) position and velocity terms.
+
+    Args:
+        obs: ``[x, x_dot, theta, theta_dot]``.
+
+    Returns:
+        ``1`` (push right) or ``0`` (push left).
+    """
+    x, x_dot, theta, theta_dot = (float(v) for v in obs[:4])
+    u = 1.0 * x + 1.6 * x_dot + 18.0 * theta + 3.0 * theta_dot
+    return 1 if u > 0.0 else 0
+
+
+#: Start positions left of this push right first, the others push left first (measured: the
+#: better of the two first moves for each start position of ``[-0.6, -0.4]``).
+MOUNTAIN_CAR_FIRST_PUSH_THRESHOLD = -0.487
+
+
+def mountain_car_controller(obs: np.ndarray) -> int:
+    """Energy-pumping bang-bang controller for MountainCar: push along the velocity.
+
+    At rest (the start of an episode, or against the left wall) the first push is chosen by
+    position: starts left of :data:`MOUNTAIN_CAR_FIRST_PUSH_THRESHOLD` push right at once,
+    the others first swing left, which is faster from there.
+
+    Args:
+        obs: ``[position, velocity]``.
+
+    Returns:
+        ``2`` (push right) or ``0`` (push left).
+    """
+    position, velocity = float(obs[0]), float(obs[1])
+    if velocity == 0.0:
+        return 2 if position < MOUNTAIN_CAR_FIRST_PUSH_THRESHOLD else 0
+    return 2 if velocity > 0.0 else 0
+
+
+def acrobot_controller(obs: np.ndarray) -> int:
+    """Energy-pumping controller for Acrobot: torque along the relative velocity of link 2.
+
+    The torque follows the sign of ``dtheta2 - 0.4 * dtheta1`` (the gain was picked on
+    training seeds).
+
+    Args:
+        obs: ``[cos t1, sin t1, cos t2, sin t2, dt1, dt2]``.
+
+    Returns:
+        ``2`` (torque +1) or ``0`` (torque -1).
+    """
+    return 2 if float(obs[5]) - 0.4 * float(obs[4]) > 0.0 else 0
+
+
+# ``heuristic(env, s)`` only reads ``env.continuous`` (gymnasium 0.29) or
+# ``env.unwrapped.continuous`` (gymnasium 1.x): a stand-in serves both.
+_LUNAR_DISCRETE = types.SimpleNamespace(continuous=False)
+_LUNAR_DISCRETE.unwrapped = _LUNAR_DISCRETE
+
+
+def lunar_lander_controller(obs: np.ndarray) -> int:
+    """Gymnasium's own LunarLander ``heuristic`` (discrete actions).
+
+    Args:
+        obs: the 8-dimensional LunarLander observation.
+
+    Returns:
+        The discrete action (0 noop, 1 left engine, 2 main engine, 3 right engine).
+    """
+    from gymnasium.envs.box2d.lunar_lander import heuristic
+
+    return int(heuristic(_LUNAR_DISCRETE, obs))
+
+
+_SCRIPTED: dict[str, tuple[Callable[[np.ndarray], int], str]] = {
+    "CartPole-v1": (cartpole_controller, "LQR-like linear state feedback"),
+    "MountainCar-v0": (mountain_car_controller, "velocity bang-bang, position-chosen first push"),
+    "Acrobot-v1": (acrobot_controller, "torque along dtheta2 - 0.4 dtheta1"),
+    "LunarLander": (lunar_lander_controller, "gymnasium lunar_lander.heuristic"),
+}
+
+
+def available_scripted_teachers() -> list[str]:
+    """Canonical names of the environments with a shipped scripted teacher.
+
+    Returns:
+        The sorted list of canonical environment names.
+    """
+    return sorted(_SCRIPTED)
+
+
+def scripted_teacher(env_id: str) -> ScriptedTeacher:
+    """The scripted teacher of ``env_id``.
+
+    Args:
+        env_id: environment id or bare name (``"LunarLander"`` works on both stacks).
+
+    Returns:
+        A :class:`ScriptedTeacher`.
+
+    Raises:
+        ValueError: if no scripted teacher exists for ``env_id``; the message lists the
+            available ones.
+    """
+    name = canonical_env_name(resolve_env_id(env_id))
+    if name not in _SCRIPTED:
+        raise ValueError(
+            f"no scripted teacher for {env_id!r}; available: {available_scripted_teachers()}"
+        )
+    controller, description = _SCRIPTED[name]
+    return ScriptedTeacher(env_id, controller, name=description)
+
+
+# --------------------------------------------------------------------------------------------
+# Trained teachers
+# --------------------------------------------------------------------------------------------
+
+
+class LinearSchedule:
+    """A picklable linear schedule ``progress_remaining -> start * progress_remaining``.
+
+    rl-zoo3's ``lin_<value>`` schedules; works as ``learning_rate`` / ``clip_range`` on every
+    supported SB3 version (SB3 calls it with the remaining progress, from 1 down to 0).
+
+    Args:
+        start: value at the beginning of training.
+    """
+
+    def __init__(self, start: float) -> None:
+        self.start = float(start)
+
+    def __call__(self, progress_remaining: float) -> float:
+        """Value of the schedule.
+
+        Args:
+            progress_remaining: remaining fraction of training, 1 at the start, 0 at the end.
+
+        Returns:
+            ``start * progress_remaining``.
+        """
+        return self.start * float(progress_remaining)
+
+    def __repr__(self) -> str:
+        return f"LinearSchedule({self.start})"
+
+
+def _constant(value: float) -> Callable[[float], float]:
+    """A constant schedule (used when loading: the saved schedules are never unpickled)."""
+
+    def schedule(_: float) -> float:
+        return value
+
+    return schedule
+
+
+@dataclasses.dataclass(frozen=True)
+class TeacherConfig:
+    """How a trained teacher is trained.
+
+    Attributes:
+        algo: Stable-Baselines3 algorithm name (``"PPO"`` or ``"DQN"``).
+        n_timesteps: default number of training steps.
+        n_envs: number of parallel training environments.
+        hyperparams: keyword arguments of the algorithm's constructor (rl-zoo3's values).
+        source: where the hyper-parameters come from.
+    """
+
+    algo: Literal["PPO", "DQN"]
+    n_timesteps: int
+    n_envs: int
+    hyperparams: dict[str, Any]
+    source: str = "rl-zoo3 hyperparams"
+
+
+_DQN_ACROBOT: dict[str, Any] = dict(
+    learning_rate=6.3e-4,
+    batch_size=128,
+    buffer_size=50_000,
+    learning_starts=0,
+    gamma=0.99,
+    target_update_interval=250,
+    train_freq=4,
+    gradient_steps=-1,
+    exploration_fraction=0.12,
+    exploration_final_eps=0.1,
+    policy_kwargs=dict(net_arch=[256, 256]),
+)
+
+#: Training recipe of each trained teacher, keyed by canonical environment name.
+TEACHER_CONFIGS: dict[str, TeacherConfig] = {
+    "CartPole-v1": TeacherConfig(
+        algo="PPO",
+        n_timesteps=100_000,
+        n_envs=8,
+        hyperparams=dict(
+            n_steps=32,
+            batch_size=256,
+            gae_lambda=0.8,
+            gamma=0.98,
+            n_epochs=20,
+            ent_coef=0.0,
+            learning_rate=LinearSchedule(1e-3),
+            clip_range=LinearSchedule(0.2),
+        ),
+        source="rl-zoo3 hyperparams/ppo.yml (CartPole-v1)",
+    ),
+    "MountainCar-v0": TeacherConfig(
+        algo="DQN",
+        n_timesteps=120_000,
+        n_envs=1,
+        hyperparams=dict(
+            learning_rate=4e-3,
+            batch_size=128,
+            buffer_size=10_000,
+            learning_starts=1000,
+            gamma=0.98,
+            target_update_interval=600,
+            train_freq=16,
+            gradient_steps=8,
+            exploration_fraction=0.2,
+            exploration_final_eps=0.07,
+            policy_kwargs=dict(net_arch=[256, 256]),
+        ),
+        source="rl-zoo3 hyperparams/dqn.yml (MountainCar-v0)",
+    ),
+    "Acrobot-v1": TeacherConfig(
+        algo="DQN",
+        n_timesteps=100_000,
+        n_envs=1,
+        hyperparams=dict(_DQN_ACROBOT),
+        source="rl-zoo3 hyperparams/dqn.yml (Acrobot-v1)",
+    ),
+    "LunarLander": TeacherConfig(
+        algo="DQN",
+        n_timesteps=100_000,
+        n_envs=1,
+        hyperparams=dict(_DQN_ACROBOT),
+        source="rl-zoo3 hyperparams/dqn.yml (LunarLander-v2)",
+    ),
+}
+
+
+def _algo_class(algo: str) -> type[Any]:
+    from stable_baselines3 import DQN, PPO
+
+    classes: dict[str, type[Any]] = {"PPO": PPO, "DQN": DQN}
+    if algo not in classes:
+        raise ValueError(f"unknown algorithm {algo!r}; expected one of {sorted(classes)}")
+    return classes[algo]
+
+
+def _config(env_id: str) -> tuple[str, TeacherConfig]:
+    name = canonical_env_name(resolve_env_id(env_id))
+    if name not in TEACHER_CONFIGS:
+        raise ValueError(
+            f"no trained-teacher recipe for {env_id!r}; available: {sorted(TEACHER_CONFIGS)}"
+        )
+    return name, TEACHER_CONFIGS[name]
+
+
+def teacher_cache_dir(cache_dir: str | os.PathLike[str] | None = None) -> Path:
+    """Directory where trained teachers are saved and first looked up.
+
+    Args:
+        cache_dir: explicit directory; takes precedence over everything else.
+
+    Returns:
+        ``cache_dir`` if given, else the ``SAIL_SB3_TEACHER_DIR`` environment variable if set
+        and non-empty, else ``~/.cache/sail_sb3/teachers``. The directory is not created.
+    """
+    if cache_dir is not None:
+        return Path(cache_dir).expanduser()
+    env = os.environ.get(TEACHER_DIR_ENV_VAR)
+    if env:
+        return Path(env).expanduser()
+    return Path.home() / ".cache" / "sail_sb3" / "teachers"
+
+
+def committed_teacher_dir() -> Path | None:
+    """The repository's committed ``benchmarks/teachers/`` directory, if present.
+
+    Returns:
+        The directory next to the ``sail_sb3`` package (an editable or source checkout), or
+        ``None`` when it does not exist (e.g. an installed wheel).
+    """
+    path = Path(sail_sb3.__file__).resolve().parents[1] / "benchmarks" / "teachers"
+    return path if path.is_dir() else None
+
+
+def teacher_path(env_id: str, cache_dir: str | os.PathLike[str] | None = None) -> Path:
+    """Path of the trained teacher zip of ``env_id`` in the cache directory.
+
+    Args:
+        env_id: environment id or bare name.
+        cache_dir: cache directory (see :func:`teacher_cache_dir`).
+
+    Returns:
+        ``<cache dir>/<canonical name>.zip``.
+    """
+    return teacher_cache_dir(cache_dir) / f"{canonical_env_name(resolve_env_id(env_id))}.zip"
+
+
+def train_teacher(
+    env_id: str,
+    *,
+    seed: int = 0,
+    total_timesteps: int | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
+    verbose: int = 0,
+    progress_bar: bool = False,
+) -> Any:
+    """Train the teacher of ``env_id`` with its :data:`TEACHER_CONFIGS` recipe and save it.
+
+    Args:
+        env_id: environment id or bare name.
+        seed: seed of the algorithm and of the training environments (training seeds are far
+            below :data:`sail_sb3.evaluation.EVAL_SEED`).
+        total_timesteps: training steps; the recipe's ``n_timesteps`` when omitted.
+        cache_dir: where to save the zip (see :func:`teacher_cache_dir`).
+        verbose: SB3 verbosity.
+        progress_bar: show SB3's progress bar (needs ``tqdm`` and ``rich``).
+
+    Returns:
+        The trained Stable-Baselines3 model, saved to ``<cache dir>/<canonical name>.zip``.
+
+    Raises:
+        ValueError: if no recipe exists for ``env_id``.
+    """
+    from stable_baselines3.common.env_util import make_vec_env
+
+    name, config = _config(env_id)
+    algo_cls = _algo_class(config.algo)
+    venv = make_vec_env(resolve_env_id(env_id), n_envs=config.n_envs, seed=seed)
+    model = algo_cls("MlpPolicy", venv, seed=seed, verbose=verbose, **config.hyperparams)
+    steps = config.n_timesteps if total_timesteps is None else int(total_timesteps)
+    model.learn(total_timesteps=steps, progress_bar=progress_bar)
+    path = teacher_path(name, cache_dir)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    model.save(path)
+    venv.close()
+    return model
+
+
+def _load_custom_objects(env_id: str) -> dict[str, Any]:
+    env = make_env(env_id)
+    name = canonical_env_name(resolve_env_id(env_id))
+    hyperparams = TEACHER_CONFIGS[name].hyperparams if name in TEACHER_CONFIGS else {}
+    objects: dict[str, Any] = {
+        "observation_space": env.observation_space,
+        "action_space": env.action_space,
+        # Schedules are rebuilt from the recipe (SB3's ``_setup_model`` derives
+        # ``lr_schedule`` from ``learning_rate``), so no function pickled by another SB3
+        # version is ever unpickled.
+        "learning_rate": hyperparams.get("learning_rate", 1e-4),
+        "lr_schedule": _constant(0.0),
+        "clip_range": hyperparams.get("clip_range", 0.2),
+        "clip_range_vf": None,
+        "exploration_schedule": _constant(0.0),
+        # Rollout bookkeeping (numpy arrays, deques) may have been pickled by another numpy.
+        "_last_obs": None,
+        "_last_original_obs": None,
+        "_last_episode_starts": None,
+        "ep_info_buffer": None,
+        "ep_success_buffer": None,
+    }
+    env.close()
+    return objects
+
+
+def load_sb3_teacher(path: str | os.PathLike[str], env_id: str, *, device: str = "cpu") -> Any:
+    """Load a Stable-Baselines3 teacher zip saved by either supported stack.
+
+    The pickled schedules are replaced by the :data:`TEACHER_CONFIGS` recipe's
+    ``learning_rate`` / ``clip_range`` (SB3 defaults for environments without a recipe), the
+    spaces by those of a fresh environment, and the rollout bookkeeping (last observation,
+    episode-info buffers) is reset, as on a fresh model.
+
+    Args:
+        path: the zip file.
+        env_id: the environment the teacher acts in (its spaces replace the pickled ones).
+        device: torch device of the loaded policy.
+
+    Returns:
+        The loaded model (PPO or DQN, read from the zip's metadata).
+
+    Raises:
+        FileNotFoundError: if ``path`` does not exist.
+    """
+    import json
+    import zipfile
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no teacher zip at {path}")
+    with zipfile.ZipFile(path) as archive:
+        data = json.loads(archive.read("data").decode("utf-8"))
+    # The policy class is pickled, but its module is readable in the JSON description.
+    policy_module = str(data.get("policy_class", {}).get("__module__", ""))
+    algo = "DQN" if ".dqn." in policy_module else "PPO"
+    algo_cls = _algo_class(algo)
+    with warnings.catch_warnings():
+        # SB3 >= 2.4 loading a DQN saved by SB3 < 2.4 truncates the optimizer state (which
+        # also covered the target network) and says so; harmless for a teacher.
+        warnings.filterwarnings("ignore", message="You are probably loading a DQN model")
+        return algo_cls.load(path, device=device, custom_objects=_load_custom_objects(env_id))
+
+
+def load_teacher(
+    env_id: str,
+    *,
+    kind: Literal["auto", "trained", "scripted"] = "auto",
+    cache_dir: str | os.PathLike[str] | None = None,
+    train_if_missing: bool = False,
+) -> Any:
+    """The teacher of ``env_id``: a trained SB3 model or a :class:`ScriptedTeacher`.
+
+    Args:
+        env_id: environment id or bare name.
+        kind: ``"trained"`` looks for ``<canonical name>.zip`` in the cache directory, then in
+            the repository's committed ``benchmarks/teachers/``; ``"scripted"`` returns
+            :func:`scripted_teacher`; ``"auto"`` returns the trained teacher if found, else the
+            scripted one.
+        cache_dir: cache directory (see :func:`teacher_cache_dir`).
+        train_if_missing: with ``kind="trained"`` or ``"auto"``, train (and cache) the teacher
+            when no zip is found instead of failing / falling back.
+
+    Returns:
+        Something with SB3's ``predict``: an SB3 model or a :class:`ScriptedTeacher`.
+
+    Raises:
+        ValueError: on an unknown ``kind``, or ``kind="scripted"`` without a scripted teacher.
+        FileNotFoundError: with ``kind="trained"`` (or ``"auto"`` without a scripted teacher)
+            when no zip is found and ``train_if_missing`` is false; the message names the
+            paths searched and the command that trains the teacher.
+    """
+    if kind not in ("auto", "trained", "scripted"):
+        raise ValueError(f"kind must be 'auto', 'trained' or 'scripted', got {kind!r}")
+    if kind == "scripted":
+        return scripted_teacher(env_id)
+    name = canonical_env_name(resolve_env_id(env_id))
+    candidates = [teacher_path(name, cache_dir)]
+    committed = committed_teacher_dir()
+    if committed is not None:
+        candidates.append(committed / f"{name}.zip")
+    for candidate in candidates:
+        if candidate.is_file():
+            return load_sb3_teacher(candidate, env_id)
+    if train_if_missing and name in TEACHER_CONFIGS:
+        return train_teacher(env_id, cache_dir=cache_dir)
+    if kind == "auto" and name in _SCRIPTED:
+        return scripted_teacher(env_id)
+    searched = ", ".join(str(c) for c in candidates)
+    raise FileNotFoundError(
+        f"no trained teacher for {env_id!r}; searched: {searched}. Train one with "
+        f"`python -m benchmarks.train_teachers --envs {name} --out {candidates[0].parent}` or "
+        f"`sail_sb3.teachers.train_teacher({name!r})`, or pass train_if_missing=True."
+    )
