@@ -21,9 +21,14 @@ demo: .venv-compat/.installed
 ## test: the whole test suite on both dependency stacks
 test: test-compat test-latest
 
-test-%: .venv-%/.installed
-	@echo "== tests on the $* stack =="
-	.venv-$*/bin/python -m pytest -q -p no:cacheprovider $(PYTEST_ARGS)
+# (explicit rules: make skips pattern rules for .PHONY targets)
+test-compat: .venv-compat/.installed
+	@echo "== tests on the compat stack =="
+	.venv-compat/bin/python -m pytest -q -p no:cacheprovider $(PYTEST_ARGS)
+
+test-latest: .venv-latest/.installed
+	@echo "== tests on the latest stack =="
+	.venv-latest/bin/python -m pytest -q -p no:cacheprovider $(PYTEST_ARGS)
 
 lint: .venv-latest/.installed
 	.venv-latest/bin/ruff check sail_sb3 tests benchmarks
