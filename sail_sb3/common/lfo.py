@@ -272,6 +272,7 @@ class LfOAlgorithm(BaseAlgorithm):
                 plain arrays, :data:`BUFFERS_FILE` inside the zip), so that
                 ``learn(reset_num_timesteps=False)`` after :meth:`load` continues with them.
         """
+        self.algorithm = type(self).__name__  # checked by load()
         # The spaces are also stored as plain values, see _plain_objects.
         self.spaces = {
             "observation_space": space_to_dict(self.observation_space),
@@ -652,6 +653,13 @@ class LfOAlgorithm(BaseAlgorithm):
             demonstrations: demonstrations to continue training with.
             **kwargs: attributes to override on the loaded model.
         """
+        _check_model_zip(path)
+        saved_algo = _saved_data(path).get("algorithm")
+        if saved_algo is not None and saved_algo != cls.__name__:
+            raise ValueError(
+                f"{os.fspath(path)!r} holds a {saved_algo} model, not {cls.__name__}: load it "
+                f"with sail_sb3.{saved_algo.upper()}.load"
+            )
         custom_objects = {**_plain_objects(path), **(custom_objects or {})}
         model = super().load(
             path,
@@ -694,9 +702,29 @@ def _read_buffers(path: Any) -> dict[str, np.ndarray] | None:
             return {k: npz[k] for k in npz.files}
 
 
-def _plain_objects(path: Any) -> dict[str, Any]:
-    """Spaces of a saved zip rebuilt from their plain copy, instead of unpickling them (pickles
-    of numpy arrays do not load across numpy 1 and 2); the schedule is rebuilt on load."""
+def _check_model_zip(path: Any) -> None:
+    """Raise a clear error for a missing, truncated or non-model file before SB3 reads it."""
+    p = _zip_path(path)
+    if p is None:
+        return
+    if not p.is_file():
+        raise FileNotFoundError(f"no model file at {os.fspath(path)!r} (nor with .zip)")
+    try:
+        with zipfile.ZipFile(p) as archive:
+            bad = archive.testzip()
+            names = archive.namelist()
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise ValueError(
+            f"{os.fspath(p)!r} is not a model zip (truncated or corrupt: {exc})"
+        ) from exc
+    if bad is not None:
+        raise ValueError(f"{os.fspath(p)!r} is corrupt: entry {bad!r} fails its CRC check")
+    if "data" not in names:
+        raise ValueError(f"{os.fspath(p)!r} is a zip but not a saved model (no 'data' entry)")
+
+
+def _saved_data(path: Any) -> dict[str, Any]:
+    """The JSON ``data`` entry of a saved zip, or ``{}`` (SB3's load reports bad files)."""
     p = _zip_path(path)
     if p is None:
         return {}
@@ -704,8 +732,14 @@ def _plain_objects(path: Any) -> dict[str, Any]:
         with zipfile.ZipFile(p) as archive:
             data = json.loads(archive.read("data"))
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return {}  # SB3's load reports what is wrong with the file
-    plain = data.get("spaces")
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _plain_objects(path: Any) -> dict[str, Any]:
+    """Spaces of a saved zip rebuilt from their plain copy, instead of unpickling them (pickles
+    of numpy arrays do not load across numpy 1 and 2); the schedule is rebuilt on load."""
+    plain = _saved_data(path).get("spaces")
     if not isinstance(plain, dict):
         return {}
     return {
