@@ -17,6 +17,8 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
+
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells, summarize
 from sail_sb3.common.compat import canonical_env_name, versions
 
@@ -27,6 +29,14 @@ BUDGETS = {
     "Acrobot-v1": 100_000,
     "LunarLander": 200_000,
 }
+
+
+def _first_reaching(record: dict, threshold: float) -> tuple[int, float] | None:
+    """(env steps, train wall s) of the first learning-curve point with P >= threshold."""
+    for point in record.get("curve", []):
+        if point["p"] >= threshold:
+            return point["timesteps"], point["wall_s"]
+    return None
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -87,8 +97,9 @@ def main(argv: list[str] | None = None) -> None:
     run_cells(cells, args.out, workers=args.workers)
     records = [r for r in load_records(args.out) if r["n_demos"] == args.demos]
     lines = [
-        "| variant | env | teacher | runs | P mean | P std | AER | env steps | train s |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| variant | env | teacher | runs | P mean | P std | AER | env steps | train s "
+        "| runs reaching P >= 0.99 on the curve | median steps / s to get there |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (_, variant, env, teacher), s in sorted(summarize(records).items()):
         rs = [
@@ -98,10 +109,17 @@ def main(argv: list[str] | None = None) -> None:
             and r["teacher"] == teacher
             and canonical_env_name(r["env"]) == env
         ]
+        first = [_first_reaching(r, 0.99) for r in rs]
+        reached = [f for f in first if f is not None]
+        when = (
+            f"{np.median([f[0] for f in reached]):.0f} / {np.median([f[1] for f in reached]):.1f}"
+            if reached
+            else "-"
+        )
         lines.append(
-            f"| {variant} | {env} | {teacher} | {s['n']} | {s['p_mean']:.3f} | "
-            f"{s['p_std']:.3f} | {s['aer_mean']:.1f} | {rs[0]['env_steps']} | "
-            f"{s['wall_s']:.0f} |"
+            f"| {variant} | {env} | {teacher} | {s['n']} | {s['p_mean']:.3f} | {s['p_std']:.3f} "
+            f"| {s['aer_mean']:.1f} | {rs[0]['env_steps']} | {s['wall_s']:.0f} "
+            f"| {len(reached)}/{len(rs)} | {when} |"
         )
     table = "\n".join(lines)
     print(table)
