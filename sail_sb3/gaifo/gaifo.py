@@ -30,6 +30,7 @@ import numpy as np
 
 from sail_sb3.common.compat import imitation_available, resolve_env_id
 from sail_sb3.demos import StateDemonstrations, load_demonstrations
+from sail_sb3.teachers import TEACHER_CONFIGS
 
 __all__ = ["GAIFO", "GAIfO", "load_generator", "placeholder_transitions"]
 
@@ -45,19 +46,10 @@ _META_NAME = "sail_sb3_gaifo.json"
 
 #: rl-zoo3's PPO hyper-parameters for CartPole-v1 (hyperparams/ppo.yml), used for the generator
 #: unless ``gen_kwargs`` overrides them. The linear schedules decay over one ``learn`` call.
-DEFAULT_PPO_KWARGS: dict[str, Any] = dict(
-    n_steps=32,
-    batch_size=256,
-    gae_lambda=0.8,
-    gamma=0.98,
-    n_epochs=20,
-    ent_coef=0.0,
-    learning_rate=1e-3,
-    clip_range=0.2,
-)
+DEFAULT_PPO_KWARGS: dict[str, Any] = dict(TEACHER_CONFIGS["CartPole-v1"].hyperparams)
 
 #: Default number of parallel generator environments (rl-zoo3's ``n_envs`` for CartPole PPO).
-DEFAULT_N_ENVS = 8
+DEFAULT_N_ENVS = TEACHER_CONFIGS["CartPole-v1"].n_envs
 
 
 def _require_imitation() -> None:
