@@ -9,9 +9,8 @@ transition to the inverse model. It is the shared LfO loop with nothing added.
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any
 
-from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv
 
 from sail_sb3.common.lfo import LfOAlgorithm
@@ -32,8 +31,6 @@ class BCO(LfOAlgorithm):
         stochastic_rollouts: sample rollout actions instead of acting greedily.
         **kwargs: the shared LfO arguments of :class:`sail_sb3.common.lfo.LfOAlgorithm`.
     """
-
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LfOPolicy}
 
     def __init__(
         self,

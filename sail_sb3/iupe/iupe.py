@@ -6,10 +6,9 @@ filter: only student episodes that reached the goal feed the inverse model.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
-from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv
 
 from sail_sb3.common.buffers import StudentTrajectory
@@ -32,8 +31,6 @@ class IUPE(LfOAlgorithm):
         stochastic_rollouts: sample rollout actions from pi (IUPE's exploration).
         **kwargs: the shared LfO arguments of :class:`sail_sb3.common.lfo.LfOAlgorithm`.
     """
-
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LfOPolicy}
 
     def __init__(
         self,

@@ -26,11 +26,10 @@ Where this implementation departs from the paper's text (always with a switch):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, ClassVar, TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from torch.nn import functional as F
 
@@ -90,8 +89,6 @@ class SAIL(LfOAlgorithm):
             ``policy_gradient_steps``, ``idm_gradient_steps``, ``sample_labels``,
             ``stochastic_rollouts``, buffer sizes, ``policy_kwargs``, ``seed``, ``device``, ...).
     """
-
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LfOPolicy}
 
     def __init__(
         self,
