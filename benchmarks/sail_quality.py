@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -75,7 +77,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--out", type=Path, default=RESULTS_DIR / "sail_quality.jsonl", help="JSONL results file"
     )
-    args = parser.parse_args(argv)
+    cli = list(sys.argv[1:] if argv is None else argv)
+    args = parser.parse_args(cli)
     kwargs = tuple(sorted(json.loads(args.kwargs).items()))
     envs = args.envs.split(",")
     cells = [
@@ -124,8 +127,10 @@ def main(argv: list[str] | None = None) -> None:
     table = "\n".join(lines)
     print(table)
     v = versions()
+    command = " ".join(shlex.quote(a) for a in cli)
     (args.out.with_suffix(".md")).write_text(
-        f"{table}\n\nCommand: `python -m benchmarks.sail_quality {' '.join(argv or [])}`\n\n"
+        f"{table}\n\nLast written by `python -m benchmarks.sail_quality {command}`; every run's "
+        f"configuration (variant, kwargs, seed, budget) is in its record in `{args.out.name}`.\n\n"
         f"Versions: {json.dumps(v)}\n"
     )
 

@@ -5,6 +5,8 @@
   sorted), each under a heading named after the file, so the tables the benchmark scripts write
   are shown verbatim, never copied by hand. When no file matches (the benchmark has not been run
   in this checkout), a note saying how to produce them is shown instead.
+* Benchmark plots: the PNGs of ``benchmarks/results`` are published beside the
+  Benchmarks page (see :func:`on_files`).
 * Sphinx roles: the package's docstrings are Google style with Sphinx cross-reference roles
   inside (``:class:`X```, ``:func:`~a.b.f```) that Markdown does not know; mkdocstrings renders
   them as ``:class:<code>X</code>``. The role is dropped and, for ``~a.b.f``, only the last
@@ -48,3 +50,15 @@ def on_page_content(html: str, **kwargs: Any) -> str:
     """Strip Sphinx roles from the rendered HTML of a page."""
     html = _ROLE.sub("", html)
     return _TILDE.sub(r"<code>\2</code>", html)
+
+
+def on_files(files: Any, config: Any, **kwargs: Any) -> Any:
+    """Publish the benchmark plots next to the Benchmarks page, where the included report's
+    relative image links (``![...](p_vs_steps_X.png)``) point."""
+    from mkdocs.structure.files import File
+
+    for png in sorted((ROOT / "benchmarks" / "results").glob("*.png")):
+        files.append(
+            File(png.name, str(png.parent), config["site_dir"], config["use_directory_urls"])
+        )
+    return files
