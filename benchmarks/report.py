@@ -383,7 +383,7 @@ def render(results: Path, out: Path) -> str:
     text = [
         "# LfO benchmark report",
         "",
-        f"Results: `{results}` ({len(records)} runs; teacher kind(s): {', '.join(teachers)}; "
+        f"Results: `{results.name}` ({len(records)} runs; teacher kind(s): {', '.join(teachers)}; "
         f"{', '.join(map(str, episodes))} held-out evaluation episodes per run). Our AER is "
         "the mean over runs (seeds) ± its std across runs; P = (AER - random) / "
         "(teacher - random) with the random and teacher returns measured by the same protocol. "
