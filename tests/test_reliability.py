@@ -107,3 +107,33 @@ def test_interrupted_learn_leaves_a_savable_model(tmp_path, demos):
     np.testing.assert_array_equal(
         model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0]
     )
+
+
+SAVE_LOOP = """
+import sys
+from sail_sb3 import SAIL
+model = SAIL.load(sys.argv[1])
+print("ready", flush=True)
+while True:
+    model.save(sys.argv[1])
+"""
+
+
+def test_process_killed_while_saving_leaves_a_loadable_checkpoint(saved, tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    _, path = saved
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SAVE_LOOP, str(path)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
+        time.sleep(1.0)  # many saves are under way by now
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    SAIL.load(path)  # the checkpoint is whole: the previous or the new save, never a torn one
