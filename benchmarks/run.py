@@ -4,7 +4,7 @@
     python -m benchmarks.run --profile paper --workers 2
     python -m benchmarks.run --algos sail,iupe,bco,gaifo,bc,gail \\
         --envs CartPole-v1,MountainCar-v0,Acrobot-v1,LunarLander --seeds 5 \\
-        --demos 1,25,50,75,100 [--teacher trained|scripted] [--profile smoke|paper] \\
+        --demos 1,25,50,75,100 [--teacher auto|trained|scripted] [--profile smoke|paper] \\
         [--workers N] [--out benchmarks/results/grid.jsonl]
 
 Algorithms: ``sail``, ``iupe``, ``bco`` (this package, observations only), ``gaifo``
@@ -44,6 +44,7 @@ from typing import Any
 
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
 from sail_sb3.common.compat import canonical_env_name, imitation_available
+from sail_sb3.teachers import auto_teacher_kind
 
 ALGOS = ("sail", "iupe", "bco", "gaifo", "bc", "gail")
 NEEDS_IMITATION = ("gaifo", "bc", "gail")
@@ -162,7 +163,9 @@ def build_cells(
     episodes = eval_episodes or profile.eval_episodes
     cells: list[Cell] = []
 
-    def add(algo: str, env: str, seed: int, n: int, steps: int, variant: str = "default") -> None:
+    def add(
+        algo: str, env: str, seed: int, n: int, steps: int, kind: str, variant: str = "default"
+    ) -> None:
         kwargs = tuple(sorted(profile.kwargs.get(algo, {}).items()))
         cells.append(
             Cell(
@@ -171,7 +174,7 @@ def build_cells(
                 seed=seed,
                 n_demos=n,
                 timesteps=steps,
-                teacher=teacher,
+                teacher=kind,
                 variant=variant,
                 kwargs=kwargs,
                 eval_episodes=episodes,
@@ -183,21 +186,29 @@ def build_cells(
     for algo in algos:
         for env in envs:
             name = canonical_env_name(env)
+            kind = auto_teacher_kind(env) if teacher == "auto" else teacher
             lfo = profile.lfo_budget[name]
             counts = demos or list(profile.demos if algo == "sail" else profile.baseline_demos)
             for n in counts:
                 for seed in range(seeds):
                     if algo in ("sail", "iupe"):
-                        add(algo, env, seed, n, lfo)
+                        add(algo, env, seed, n, lfo, kind)
                     elif algo == "bco":
-                        add(algo, env, seed, n, N_ACTIONS[name] * profile.bco_random_per_action)
+                        add(
+                            algo,
+                            env,
+                            seed,
+                            n,
+                            N_ACTIONS[name] * profile.bco_random_per_action,
+                            kind,
+                        )
                     elif algo == "bc":
-                        add(algo, env, seed, n, 0)
+                        add(algo, env, seed, n, 0, kind)
                     else:  # gaifo, gail
                         own = profile.adversarial_budget[name]
-                        add(algo, env, seed, n, lfo, "equal-budget")
+                        add(algo, env, seed, n, lfo, kind, "equal-budget")
                         if own != lfo:
-                            add(algo, env, seed, n, own, "own-budget")
+                            add(algo, env, seed, n, own, kind, "own-budget")
     return cells
 
 
@@ -223,7 +234,13 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="comma-separated trajectory counts, for every algorithm (default: the profile's)",
     )
-    parser.add_argument("--teacher", default="trained", choices=["trained", "scripted"])
+    parser.add_argument(
+        "--teacher",
+        default="auto",
+        choices=["auto", "trained", "scripted"],
+        help="auto (default): the committed trained teacher where there is one (CartPole, "
+        "Acrobot, LunarLander), else the scripted one (MountainCar)",
+    )
     parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes")
     parser.add_argument(
         "--workers", type=int, default=os.cpu_count() or 1, help="parallel processes"

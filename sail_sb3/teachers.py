@@ -582,6 +582,39 @@ def load_sb3_teacher(path: str | os.PathLike[str], env_id: str, *, device: str =
         return algo_cls.load(path, device=device, custom_objects=_load_custom_objects(env_id))
 
 
+def _trained_candidates(name: str, cache_dir: str | os.PathLike[str] | None) -> list[Path]:
+    """Where a trained teacher zip of ``name`` is looked for, in order."""
+    candidates = [teacher_path(name, cache_dir)]
+    committed = committed_teacher_dir()
+    if committed is not None:
+        candidates.append(committed / f"{name}.zip")
+    return candidates
+
+
+def auto_teacher_kind(
+    env_id: str, cache_dir: str | os.PathLike[str] | None = None
+) -> Literal["trained", "scripted"]:
+    """The kind ``load_teacher(env_id, kind="auto")`` returns: trained if a zip is found.
+
+    Args:
+        env_id: environment id or bare name.
+        cache_dir: cache directory (see :func:`teacher_cache_dir`).
+
+    Returns:
+        ``"trained"`` when a trained teacher zip exists (cache, then committed), else
+        ``"scripted"``.
+
+    Raises:
+        FileNotFoundError: when there is neither a trained zip nor a scripted teacher.
+    """
+    name = canonical_env_name(resolve_env_id(env_id))
+    if any(c.is_file() for c in _trained_candidates(name, cache_dir)):
+        return "trained"
+    if name in _SCRIPTED:
+        return "scripted"
+    raise FileNotFoundError(f"no trained or scripted teacher for {env_id!r}")
+
+
 def load_teacher(
     env_id: str,
     *,
@@ -615,10 +648,7 @@ def load_teacher(
     if kind == "scripted":
         return scripted_teacher(env_id)
     name = canonical_env_name(resolve_env_id(env_id))
-    candidates = [teacher_path(name, cache_dir)]
-    committed = committed_teacher_dir()
-    if committed is not None:
-        candidates.append(committed / f"{name}.zip")
+    candidates = _trained_candidates(name, cache_dir)
     for candidate in candidates:
         if candidate.is_file():
             return load_sb3_teacher(candidate, env_id)

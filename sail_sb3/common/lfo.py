@@ -28,7 +28,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.base_class import BaseAlgorithm, maybe_make_env
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
@@ -39,6 +39,7 @@ from sail_sb3.common.buffers import StudentTrajectory, TrajectoryBuffer, Transit
 from sail_sb3.common.networks import InverseDynamicsModel
 from sail_sb3.common.policies import LfOPolicy, space_from_dict, space_to_dict
 from sail_sb3.demos import StateDemonstrations, load_demonstrations
+from sail_sb3.version import __version__
 
 SelfLfO = TypeVar("SelfLfO", bound="LfOAlgorithm")
 
@@ -58,6 +59,17 @@ def check_probability(name: str, value: Any) -> float:
         or not (0.0 <= float(value) <= 1.0)
     ):
         raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
+    return float(value)
+
+
+def check_positive_number(name: str, value: Any) -> float:
+    """Return ``value`` if it is a finite number > 0, else raise a ``ValueError`` naming it."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not (np.isfinite(value) and value > 0)
+    ):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
 
 
@@ -160,7 +172,9 @@ class LfOAlgorithm(BaseAlgorithm):
         )
         if getattr(self, "observation_space", None) is not None:  # unset while load() rebuilds
             self._check_spaces(self.observation_space, self.action_space)
-        self.idm_learning_rate = float(idm_learning_rate)
+        self.idm_learning_rate = check_positive_number("idm_learning_rate", idm_learning_rate)
+        if not callable(learning_rate):
+            check_positive_number("learning_rate", learning_rate)
         if n_random_steps is not None:
             check_positive_int("n_random_steps", n_random_steps)
         self.n_random_steps = n_random_steps
@@ -273,6 +287,8 @@ class LfOAlgorithm(BaseAlgorithm):
                 ``learn(reset_num_timesteps=False)`` after :meth:`load` continues with them.
         """
         self.algorithm = type(self).__name__  # checked by load()
+        self.checkpoint_format = CHECKPOINT_FORMAT  # checked by load()
+        self.saved_with = {"sail_sb3": __version__}
         # The spaces are also stored as plain values, see _plain_objects.
         self.spaces = {
             "observation_space": space_to_dict(self.observation_space),
@@ -337,6 +353,8 @@ class LfOAlgorithm(BaseAlgorithm):
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """Set a new environment (spaces must match) and forget open rollout episodes."""
+        if same_space(self.observation_space, env.observation_space):
+            self.observation_space = env.observation_space  # bounds spelled another way
         super().set_env(env, force_reset=force_reset)
         self._open = []
 
@@ -633,7 +651,7 @@ class LfOAlgorithm(BaseAlgorithm):
     def load(  # type: ignore[override]
         cls: type[SelfLfO],
         path: Any,
-        env: GymEnv | None = None,
+        env: GymEnv | str | None = None,
         device: th.device | str = "auto",
         custom_objects: dict[str, Any] | None = None,
         print_system_info: bool = False,
@@ -645,7 +663,8 @@ class LfOAlgorithm(BaseAlgorithm):
 
         Args:
             path: path of the saved zip.
-            env: environment to continue training on (spaces must match the saved ones).
+            env: environment (or env id) to continue training on (spaces must match the saved
+                ones).
             device: torch device.
             custom_objects: SB3's replacements for saved objects.
             print_system_info: print the saving and the current system's versions.
@@ -660,7 +679,13 @@ class LfOAlgorithm(BaseAlgorithm):
                 f"{os.fspath(path)!r} holds a {saved_algo} model, not {cls.__name__}: load it "
                 f"with sail_sb3.{saved_algo.upper()}.load"
             )
-        custom_objects = {**_plain_objects(path), **(custom_objects or {})}
+        _check_checkpoint_format(path)
+        if isinstance(env, str):  # like the constructor (SB3's load wants an env object)
+            env = maybe_make_env(env, 0)
+        plain = _plain_objects(path)
+        if env is not None and same_space(plain.get("observation_space"), env.observation_space):
+            plain["observation_space"] = env.observation_space  # bounds spelled another way
+        custom_objects = {**plain, **(custom_objects or {})}
         model = super().load(
             path,
             env=env,
@@ -677,6 +702,10 @@ class LfOAlgorithm(BaseAlgorithm):
             model.set_demonstrations(demonstrations)
         return model
 
+
+#: Version of the checkpoint layout (the attributes and zip entries this package writes);
+#: raised when a change means older code cannot read newer checkpoints.
+CHECKPOINT_FORMAT = 1
 
 #: Name of the optional buffers file inside a saved zip (plain ``.npz``, no pickles).
 BUFFERS_FILE = "lfo_buffers.npz"
@@ -723,6 +752,23 @@ def _check_model_zip(path: Any) -> None:
         raise ValueError(f"{os.fspath(p)!r} is a zip but not a saved model (no 'data' entry)")
 
 
+def _check_checkpoint_format(path: Any) -> None:
+    """Refuse, with an explanation, a checkpoint written by a newer ``sail_sb3`` layout.
+
+    Checkpoints written on another dependency stack (SB3 2.2 / numpy 1 vs SB3 2.9 / numpy 2)
+    load: the spaces are rebuilt from plain values and the tensors need no pickles.
+    """
+    data = _saved_data(path)
+    saved = data.get("checkpoint_format", 1)
+    if isinstance(saved, int) and saved > CHECKPOINT_FORMAT:
+        by = (data.get("saved_with") or {}).get("sail_sb3", "a newer version")
+        raise ValueError(
+            f"{os.fspath(path)!r} was saved by sail_sb3 {by} with checkpoint format {saved}; "
+            f"this sail_sb3 {__version__} reads formats up to {CHECKPOINT_FORMAT}: upgrade "
+            "sail_sb3 to load it"
+        )
+
+
 def _saved_data(path: Any) -> dict[str, Any]:
     """The JSON ``data`` entry of a saved zip, or ``{}`` (SB3's load reports bad files)."""
     p = _zip_path(path)
@@ -747,6 +793,31 @@ def _plain_objects(path: Any) -> dict[str, Any]:
         "action_space": space_from_dict(plain["action_space"]),
         "lr_schedule": lambda _: 0.0,
     }
+
+
+def same_space(saved: Any, current: Any) -> bool:
+    """Whether two Box spaces are the same space with "unbounded" spelled differently.
+
+    gymnasium 0.29 writes CartPole's unbounded velocities as ``float32`` max, gymnasium 1.x as
+    ``inf``: a checkpoint of one stack must still accept the other's env. Any other difference
+    (shape, dtype, finite bounds) is a different space and fails SB3's check as before.
+    """
+    if not (isinstance(saved, spaces.Box) and isinstance(current, spaces.Box)):
+        return False
+    if saved.shape != current.shape or saved.dtype != current.dtype:
+        return False
+    if not np.issubdtype(saved.dtype, np.floating):
+        return False
+    big = np.finfo(saved.dtype).max
+
+    def norm(x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        return np.where(np.abs(x) >= big, np.sign(x) * np.inf, x)
+
+    return bool(
+        np.array_equal(norm(saved.low), norm(current.low))
+        and np.array_equal(norm(saved.high), norm(current.high))
+    )
 
 
 def one_hot(actions: th.Tensor, n: int) -> th.Tensor:
