@@ -580,7 +580,7 @@ def _read_npz(p: Path) -> tuple[list[np.ndarray], list[Any]]:
                 terminal = [True] * n_traj
             n_transitions = sum(len(o) for o in observations) - n_traj
             for key in ("acts", "rews"):
-                if key in keys and "lengths" in keys:
+                if key in keys:
                     got = len(get(key))
                     if got != n_transitions:
                         raise _not_a_dataset(

@@ -77,10 +77,24 @@ class CrashingWalk(WalkEnv):
         return super().step(action)
 
 
-def test_env_error_surfaces_and_model_stays_usable(tmp_path, demos):
-    model = SAIL("MlpPolicy", CrashingWalk(450), demos, seed=0, disc_seq_len=8, **FAST)
-    with pytest.raises(RuntimeError, match="simulator exploded"):
+ALGOS = {
+    "SAIL": (SAIL, dict(disc_seq_len=8)),
+    "BCO": (BCO, dict(alpha=0.5)),
+    "IUPE": (IUPE, dict(goal_fn=lambda t: bool(t.terminated))),
+}
+
+
+def make(name, env, demos):
+    cls, extra = ALGOS[name]
+    return cls("MlpPolicy", env, demos, seed=0, **FAST, **extra)
+
+
+@pytest.mark.parametrize("name", ALGOS)
+def test_env_error_surfaces_and_model_stays_usable(name, tmp_path, demos):
+    model = make(name, CrashingWalk(450), demos)
+    with pytest.raises(RuntimeError, match="simulator exploded") as info:
         model.learn(2000)
+    assert info.traceback[-1].name == "step"  # the env's own frame, not a re-raise of ours
     obs = np.zeros((3, 1), dtype=np.float32)
     model.predict(obs, deterministic=True)
     model.save(tmp_path / "after_crash")
@@ -88,25 +102,46 @@ def test_env_error_surfaces_and_model_stays_usable(tmp_path, demos):
     model.learn(300, reset_num_timesteps=False)  # keeps training with the same buffers
 
 
-class Raises(BaseCallback):
+class Interrupts(BaseCallback):
+    """Stops learn() at env step 350: by KeyboardInterrupt, by returning False, or by an error."""
+
+    def __init__(self, how: str) -> None:
+        super().__init__()
+        self.how = how
+
     def _on_step(self) -> bool:
         if self.n_calls == 350:
-            raise KeyboardInterrupt
+            if self.how == "keyboard-interrupt":
+                raise KeyboardInterrupt
+            if self.how == "callback-error":
+                raise ValueError("callback failed")
+            return False
         return True
 
 
-def test_interrupted_learn_leaves_a_savable_model(tmp_path, demos):
-    model = BCO("MlpPolicy", WalkEnv(), demos, seed=0, alpha=0.5, **FAST)
-    with pytest.raises(KeyboardInterrupt):
-        model.learn(2000, callback=Raises())
+@pytest.mark.parametrize("how", ["keyboard-interrupt", "callback-returns-false", "callback-error"])
+@pytest.mark.parametrize("name", ALGOS)
+def test_interrupted_learn_leaves_a_savable_model(name, how, tmp_path, demos):
+    model = make(name, WalkEnv(), demos)
+    if how == "callback-returns-false":
+        model.learn(2000, callback=Interrupts(how))
+    else:
+        with pytest.raises(KeyboardInterrupt if how == "keyboard-interrupt" else ValueError):
+            model.learn(2000, callback=Interrupts(how))
     assert model.num_timesteps == 350
-    model.save(tmp_path / "interrupted")
-    loaded = BCO.load(tmp_path / "interrupted", env=WalkEnv(), demonstrations=demos)
+    model.save(tmp_path / "interrupted", include_buffers=True)
+    cls = ALGOS[name][0]
+    loaded = cls.load(tmp_path / "interrupted", env=WalkEnv(), demonstrations=demos)
     assert loaded.num_timesteps == 350
+    assert len(loaded.idm_buffer) == len(model.idm_buffer) > 0
     obs = np.linspace(-5, 5, 11, dtype=np.float32).reshape(-1, 1)
     np.testing.assert_array_equal(
         model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0]
     )
+    if name == "IUPE":  # goal_fn is code, not saved: hand it back
+        loaded.goal_fn = ALGOS[name][1]["goal_fn"]
+    loaded.learn(300, reset_num_timesteps=False)  # continues from the checkpoint
+    assert loaded.num_timesteps >= 650
 
 
 SAVE_LOOP = """
@@ -137,3 +172,26 @@ def test_process_killed_while_saving_leaves_a_loadable_checkpoint(saved, tmp_pat
     finally:
         proc.wait(timeout=30)
     SAIL.load(path)  # the checkpoint is whole: the previous or the new save, never a torn one
+
+
+@pytest.mark.parametrize("name", ALGOS)
+def test_runs_depend_only_on_the_model_seed(name, demos):
+    """Same seed -> same actions and losses, whatever the global numpy/torch/random state."""
+    import random
+
+    def run(global_seed: int):
+        model = make(name, WalkEnv(), demos)
+        np.random.seed(global_seed)  # noqa: NPY002 (the legacy global state is what is tested)
+        th.manual_seed(global_seed)
+        random.seed(global_seed)
+        model.learn(700)
+        obs = np.linspace(-5, 5, 21, dtype=np.float32).reshape(-1, 1)
+        with th.no_grad():
+            logits = model.policy.logits(th.as_tensor(obs)).numpy()
+        return model.predict(obs, deterministic=True)[0], dict(model.last_train_stats), logits
+
+    a_actions, a_stats, a_logits = run(1)
+    b_actions, b_stats, b_logits = run(2)
+    np.testing.assert_array_equal(a_actions, b_actions)
+    np.testing.assert_array_equal(a_logits, b_logits)  # bit-identical weights
+    assert a_stats == b_stats and len(a_stats) > 0

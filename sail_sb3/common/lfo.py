@@ -16,12 +16,13 @@ terms of the policy update), :meth:`_after_rollouts` (e.g. a discriminator updat
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
 import time
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
@@ -70,6 +71,17 @@ def check_positive_number(name: str, value: Any) -> float:
         or not (np.isfinite(value) and value > 0)
     ):
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def check_non_negative_number(name: str, value: Any) -> float:
+    """Return ``value`` if it is a finite number >= 0, else raise a ``ValueError`` naming it."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not (np.isfinite(value) and value >= 0)
+    ):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     return float(value)
 
 
@@ -351,10 +363,23 @@ class LfOAlgorithm(BaseAlgorithm):
     def _on_demonstrations_set(self) -> None:
         """Hook: called after new demonstrations are validated."""
 
+    @contextlib.contextmanager
+    def _seeded_torch_rng(self) -> Iterator[None]:
+        """Torch's global RNG (which dropout draws from) seeded from the model's generator.
+
+        The caller's global state is restored afterwards: runs depend on the model's seed only,
+        and do not disturb the user's own random streams.
+        """
+        seed = int(th.randint(0, 2**62, (1,), generator=self._th_gen))
+        devices = [] if self.device.type == "cpu" else [self.device]
+        with th.random.fork_rng(devices=devices):
+            th.manual_seed(seed)
+            yield
+
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """Set a new environment (spaces must match) and forget open rollout episodes."""
         if same_space(self.observation_space, env.observation_space):
-            self.observation_space = env.observation_space  # bounds spelled another way
+            self.observation_space = env.observation_space  # type: ignore[assignment]
         super().set_env(env, force_reset=force_reset)
         self._open = []
 
@@ -749,7 +774,10 @@ def _check_model_zip(path: Any) -> None:
     if bad is not None:
         raise ValueError(f"{os.fspath(p)!r} is corrupt: entry {bad!r} fails its CRC check")
     if "data" not in names:
-        raise ValueError(f"{os.fspath(p)!r} is a zip but not a saved model (no 'data' entry)")
+        raise ValueError(
+            f"{os.fspath(p)!r} is not a saved model: it has no 'data' entry (a truncated file, "
+            "or a zip that model.save() did not write)"
+        )
 
 
 def _check_checkpoint_format(path: Any) -> None:
@@ -808,7 +836,7 @@ def same_space(saved: Any, current: Any) -> bool:
         return False
     if not np.issubdtype(saved.dtype, np.floating):
         return False
-    big = np.finfo(saved.dtype).max
+    big = float(np.finfo(saved.dtype).max)  # type: ignore[arg-type]
 
     def norm(x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=np.float64)

@@ -37,6 +37,7 @@ from sail_sb3.common.buffers import StudentTrajectory
 from sail_sb3.common.lfo import (
     LfOAlgorithm,
     check_finite,
+    check_non_negative_number,
     check_positive_int,
     check_probability,
     one_hot,
@@ -124,8 +125,8 @@ class SAIL(LfOAlgorithm):
         self.adversarial_loss = bool(adversarial_loss)
         self.discriminator_filter = bool(discriminator_filter)
         self.filter_threshold = check_probability("filter_threshold", filter_threshold)
-        self.generator_coef = float(generator_coef)
-        self.adversarial_coef = float(adversarial_coef)
+        self.generator_coef = check_non_negative_number("generator_coef", generator_coef)
+        self.adversarial_coef = check_non_negative_number("adversarial_coef", adversarial_coef)
         self.generator_action = generator_action
         self.generator_on_interactions = bool(generator_on_interactions)
         self.generator_net_arch = (
@@ -273,8 +274,9 @@ class SAIL(LfOAlgorithm):
         with th.no_grad():
             s_seq, s_len = self.reconstruct(self._student_windows(self.disc_batch_size))
         self.discriminator.train()
-        logits_t = self.discriminator(t_seq, t_len)
-        logits_s = self.discriminator(s_seq, s_len)
+        with self._seeded_torch_rng():  # D's dropout
+            logits_t = self.discriminator(t_seq, t_len)
+            logits_s = self.discriminator(s_seq, s_len)
         loss = F.binary_cross_entropy_with_logits(
             logits_t, th.ones_like(logits_t)
         ) + F.binary_cross_entropy_with_logits(logits_s, th.zeros_like(logits_s))
