@@ -56,7 +56,7 @@ def space_from_dict(d: dict[str, Any]) -> spaces.Space:
         return spaces.Box(
             low=np.array(d["low"], dtype=dtype),
             high=np.array(d["high"], dtype=dtype),
-            dtype=dtype,  # type: ignore[arg-type]  (gymnasium 0.29's stubs want a type)
+            dtype=dtype,  # type: ignore[arg-type]
         )
     if d["type"] == "Discrete":
         return spaces.Discrete(d["n"], start=d["start"])
