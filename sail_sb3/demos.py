@@ -395,6 +395,7 @@ def load_demonstrations(
     source: Any,
     *,
     observation_space: gym.spaces.Space | None = None,
+    action_space: gym.spaces.Space | None = None,
 ) -> StateDemonstrations:
     """Validated observation-only demonstrations from any accepted source.
 
@@ -409,6 +410,10 @@ def load_demonstrations(
             one episode as ``[obs]``.
         observation_space: when given, a ``Box`` the observations must match: same shape, and a
             numeric dtype castable to its dtype with ``same_kind`` casting (they are cast).
+        action_space: when given, the source's actions are checked too, for code that uses
+            them (LfO algorithms never do, and do not pass it): every trajectory must carry
+            one action per transition that belongs to this space. Checked for sequences of
+            trajectories and ``.npz`` files; other sources carry no actions.
 
     Returns:
         The :class:`StateDemonstrations`.
@@ -417,7 +422,8 @@ def load_demonstrations(
         DemonstrationError: on malformed data: no trajectories, a trajectory with fewer than 2
             observations, NaN or inf, mixed shapes or dtypes, a shape or dtype not matching
             ``observation_space``, a non-Box ``observation_space``, ``Transitions`` not in
-            trajectory order, or a file that is not a demonstrations dataset.
+            trajectory order, a file that is not a demonstrations dataset, or (with
+            ``action_space``) missing actions or actions outside ``action_space``.
         FileNotFoundError: if ``source`` is a path that does not exist.
         ImportError: if ``source`` is an ``imitation`` directory and ``imitation`` (or its
             ``datasets`` backend) cannot be imported.
@@ -445,7 +451,74 @@ def load_demonstrations(
             f"{ACCEPTED_SOURCES}"
         )
     arrays, flags = _validate(observations, terminal, space)
+    if action_space is not None:
+        _check_actions(_actions_of(source), [len(o) - 1 for o in arrays], action_space)
     return StateDemonstrations(observations=arrays, terminal=flags)
+
+
+def _actions_of(source: Any) -> list[Any]:
+    """Per-trajectory actions of a source (``None`` where a trajectory has none)."""
+    if isinstance(source, str | os.PathLike) and Path(os.fspath(source)).is_file():
+        with np.load(os.fspath(source), allow_pickle=False) as data:
+            if "acts" not in data.files:
+                return [None] * (len(data["lengths"]) if "lengths" in data.files else 1)
+            acts = np.asarray(data["acts"])
+            if "lengths" not in data.files:
+                return [acts]
+            bounds = np.cumsum(np.asarray(data["lengths"]) - 1)[:-1]
+            return list(np.split(acts, bounds))
+    if isinstance(source, Sequence) and not isinstance(source, str | bytes | bytearray):
+        return [getattr(item, "acts", None) for item in source]
+    raise DemonstrationError(
+        f"action_space was given, but a {type(source).__name__} source carries no actions to "
+        "check: pass trajectories or an .npz file with 'acts'"
+    )
+
+
+def _check_actions(actions: list[Any], n_transitions: list[int], space: gym.spaces.Space) -> None:
+    for i, (acts, n) in enumerate(zip(actions, n_transitions, strict=True)):
+        if acts is None:
+            raise DemonstrationError(f"trajectory {i} has no actions, but action_space was given")
+        arr = np.asarray(acts)
+        if np.issubdtype(arr.dtype, np.floating) and arr.size and np.isnan(arr).all():
+            raise DemonstrationError(
+                f"trajectory {i} has only NaN placeholder actions (observation-only data), but "
+                "action_space was given"
+            )
+        expected = (n, *(space.shape or ()))
+        if arr.shape != expected:
+            raise DemonstrationError(
+                f"trajectory {i}: actions of shape {arr.shape}, expected {expected} (one action "
+                f"of shape {space.shape} per transition, for action_space {space})"
+            )
+        t = _first_outside(arr, space)
+        if t is not None:
+            raise DemonstrationError(
+                f"trajectory {i}, step {t}: action {arr[t]!r} is not in action_space {space}"
+            )
+
+
+def _first_outside(actions: np.ndarray, space: gym.spaces.Space) -> int | None:
+    """Index of the first action not in ``space``, or ``None``."""
+    if isinstance(space, gym.spaces.Discrete):
+        if not np.issubdtype(actions.dtype, np.number) or np.issubdtype(
+            actions.dtype, np.complexfloating
+        ):
+            return 0 if len(actions) else None
+        a = actions.astype(np.float64)
+        ok = np.isfinite(a) & (a == np.round(a)) & (a >= space.start) & (a < space.start + space.n)
+        bad = np.flatnonzero(~ok)
+        return int(bad[0]) if len(bad) else None
+    for t, action in enumerate(actions):
+        try:
+            inside = space.contains(
+                np.asarray(action, dtype=space.dtype) if space.dtype else action
+            )
+        except (TypeError, ValueError):
+            inside = False
+        if not inside:
+            return t
+    return None
 
 
 def _from_sequence(source: Sequence[Any]) -> tuple[list[Any], list[Any]]:

@@ -18,7 +18,13 @@ import pytest
 from gymnasium import spaces
 
 from sail_sb3 import BCO, IUPE, SAIL
-from sail_sb3.demos import DemonstrationError, collect_trajectories
+from sail_sb3.demos import (
+    DemonstrationError,
+    collect_trajectories,
+    load_demonstrations,
+    observation_only,
+    save_demonstrations,
+)
 from tests.envs import WalkEnv, walk_teacher
 
 ALGOS = [SAIL, BCO, IUPE]
@@ -292,3 +298,96 @@ def test_model_of_another_algorithm(cls, demos, tmp_path):
         cls.load(tmp_path / "other.zip")
     assert f"holds a {other.__name__} model, not {cls.__name__}" in str(info.value)
     assert f"sail_sb3.{other.__name__}.load" in str(info.value)
+
+
+# --------------------------------------------------------------------- actions, when asked for
+def _walk_trajectories(tmp: Path, change: Callable[[list[Any]], None] | None = None) -> list[Any]:
+    import dataclasses
+
+    trajs = collect_trajectories(walk_teacher, WalkEnv(), 3, seed=0)
+    trajs = [dataclasses.replace(t) for t in trajs]
+    if change is not None:
+        change(trajs)
+    return trajs
+
+
+def _set_acts(index: int, make_acts: Callable[[int], np.ndarray]) -> Callable[[list[Any]], None]:
+    import dataclasses
+
+    def change(trajs: list[Any]) -> None:
+        t = trajs[index]
+        trajs[index] = dataclasses.replace(t, acts=make_acts(len(t.obs) - 1))
+
+    return change
+
+
+def _with_action(value: float) -> Callable[[int], np.ndarray]:
+    def make_acts(n: int) -> np.ndarray:
+        acts = np.full(n, 2.0)
+        acts[2] = value
+        return acts
+
+    return make_acts
+
+
+ACTION_CASES: list[tuple[str, Callable[[Path], Any], list[str]]] = [
+    (
+        "wrong-shape",
+        lambda tmp: _walk_trajectories(tmp, _set_acts(1, lambda n: np.zeros((n, 2), np.int64))),
+        ["trajectory 1", "actions of shape", ", 2)", "expected"],
+    ),
+    (
+        "out-of-range",
+        lambda tmp: _walk_trajectories(tmp, _set_acts(2, _with_action(5))),
+        ["trajectory 2, step 2", "5", "Discrete(3)"],
+    ),
+    (
+        "fractional",
+        lambda tmp: _walk_trajectories(tmp, _set_acts(0, _with_action(1.5))),
+        ["trajectory 0, step 2", "1.5"],
+    ),
+    (
+        "nan-placeholders",
+        lambda tmp: observation_only([t.obs for t in _walk_trajectories(tmp)]),
+        ["trajectory 0", "NaN placeholder"],
+    ),
+    ("no-actions", lambda tmp: walk_obs(4, 5), ["trajectory 0 has no actions"]),
+    (
+        "npz-out-of-range",
+        lambda tmp: _npz(
+            tmp,
+            obs=np.zeros((7, 1), np.float32),
+            acts=np.array([0, 1, 2, 0, 3]),
+            lengths=np.array([3, 4]),
+        ),
+        ["trajectory 1, step 2", "3"],
+    ),
+    (
+        "state-demonstrations",
+        lambda tmp: load_demonstrations(walk_obs(4)),
+        ["StateDemonstrations", "carries no actions"],
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("make_source", "words"), [c[1:] for c in ACTION_CASES], ids=[c[0] for c in ACTION_CASES]
+)
+def test_actions_are_checked_when_asked_for(make_source, words, tmp_path):
+    source = make_source(tmp_path)
+    load_demonstrations(source)  # observation-only use ignores the actions
+    with pytest.raises(DemonstrationError) as info:
+        load_demonstrations(source, action_space=spaces.Discrete(3))
+    for word in words:
+        assert word in str(info.value), f"{word!r} not in {info.value}"
+
+
+def test_good_actions_pass_the_check(tmp_path):
+    trajs = _walk_trajectories(tmp_path)
+    demos = load_demonstrations(trajs, action_space=spaces.Discrete(3))
+    assert demos.n_trajectories == 3
+    save_demonstrations(trajs, tmp_path / "walk.npz")
+    assert (
+        load_demonstrations(tmp_path / "walk.npz", action_space=spaces.Discrete(3)).n_trajectories
+        == 3
+    )
