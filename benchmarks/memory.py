@@ -6,9 +6,10 @@ resident set size (RSS) of the process is sampled after every rollout.
 
     python -m benchmarks.memory [--timesteps 1000000] [--kwargs '{"idm_buffer_size": 100000}']
 
-Writes ``benchmarks/results/memory-<variant>.json`` (the samples, versions, CPU model) and a
-PNG of RSS against env steps, and prints whether RSS levelled off: the growth over the second
-half of the run compared with the first half and with the preallocated buffer bound.
+Writes ``benchmarks/results/memory-<variant>.json`` (the samples, versions, CPU model), a
+Markdown summary (``.md``, shown in the docs) and a PNG of RSS against env steps, and prints
+whether RSS levelled off: the growth over the second half of the run compared with the first
+half and with the preallocated buffer bound.
 """
 
 from __future__ import annotations
@@ -54,12 +55,15 @@ class RSSRecorder(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
+        rss = rss_mib()
+        # the kernel updates its high-water mark lazily: the peak is at least what we sampled
+        peak = max([peak_rss_mib(), rss, *(s["peak_rss_mib"] for s in self.samples[-1:])])
         self.samples.append(
             {
                 "timesteps": int(self.num_timesteps),
                 "wall_s": round(time.perf_counter() - self._start, 2),
-                "rss_mib": round(rss_mib(), 2),
-                "peak_rss_mib": round(peak_rss_mib(), 2),
+                "rss_mib": round(rss, 2),
+                "peak_rss_mib": round(peak, 2),
                 "idm_buffer": len(self.model.idm_buffer),  # type: ignore[attr-defined]
                 "replay_buffer": self.model.replay_buffer.n_transitions,  # type: ignore[attr-defined]
             }
@@ -79,7 +83,8 @@ def levelled_off(samples: list[dict[str, float]]) -> dict[str, float]:
         "rss_end_mib": float(rss[-1]),
         "growth_first_half_mib": float(first[-1] - rss[0]),
         "growth_second_half_mib": float(rss[-1] - second[0]),
-        "peak_rss_mib": float(max(s["peak_rss_mib"] for s in samples)),
+        # the kernel's high-water mark is updated lazily: at least the largest sample
+        "peak_rss_mib": float(max(max(s["peak_rss_mib"], s["rss_mib"]) for s in samples)),
     }
 
 
@@ -94,10 +99,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--variant", default="default", help="name of the configuration")
     parser.add_argument("--kwargs", default="{}", help="JSON of SAIL constructor arguments")
     parser.add_argument("--out-dir", type=Path, default=RESULTS_DIR)
+    parser.add_argument(
+        "--cache", type=Path, default=RESULTS_DIR / "data", help="demonstrations cache"
+    )
+    parser.add_argument(
+        "--render", type=Path, default=None, help="only re-render the .md and .png of a JSON record"
+    )
     args = parser.parse_args(argv)
+    if args.render is not None:
+        record = json.loads(args.render.read_text())
+        _write_outputs(record, args.render.with_suffix(""))
+        return
     kwargs: dict[str, Any] = json.loads(args.kwargs)
 
-    prepared = prepare(args.env, args.demos, "trained", 10, RESULTS_DIR / "data")
+    prepared = prepare(args.env, args.demos, "trained", 10, args.cache)
     demos = load_demonstrations(prepared["demos"])
     model = SAIL("MlpPolicy", args.env, demonstrations=demos, seed=args.seed, **kwargs)
     # the buffers' preallocated arrays (touched lazily, so RSS grows while they fill)
@@ -129,13 +144,58 @@ def main(argv: list[str] | None = None) -> None:
     args.out_dir.mkdir(parents=True, exist_ok=True)
     out = args.out_dir / f"memory-{args.variant}.json"
     out.write_text(json.dumps(record, indent=1) + "\n")
-    _plot(record, args.out_dir / f"memory-{args.variant}.png")
+    _write_outputs(record, out.with_suffix(""))
     print(
         f"{args.timesteps} steps in {wall:.0f} s; RSS {summary['rss_start_mib']:.0f} -> "
         f"{summary['rss_half_mib']:.0f} (half) -> {summary['rss_end_mib']:.0f} MiB (end), peak "
         f"{summary['peak_rss_mib']:.0f} MiB; growth first half "
         f"{summary['growth_first_half_mib']:+.1f} MiB, second half "
         f"{summary['growth_second_half_mib']:+.1f} MiB (I^s preallocates {bound:.0f} MiB) -> {out}"
+    )
+
+
+def _write_outputs(record: dict[str, Any], stem: Path) -> None:
+    """``<stem>.md`` (the summary table the docs include) and ``<stem>.png``."""
+    stem.with_suffix(".md").write_text(render_markdown(record))
+    _plot(record, stem.with_suffix(".png"))
+
+
+def render_markdown(record: dict[str, Any]) -> str:
+    """Summary and RSS every tenth of the run, as Markdown."""
+    samples = record["samples"]
+    summary = levelled_off(samples)
+    rows = []
+    total = samples[-1]["timesteps"]
+    marks = [total * k / 10 for k in range(1, 11)]
+    picked = {next(i for i, x in enumerate(samples) if x["timesteps"] >= m) for m in marks}
+    for s in (samples[i] for i in sorted(picked)):
+        rows.append(
+            f"| {s['timesteps']:,} | {s['wall_s']:.0f} | {s['rss_mib']:.1f} | "
+            f"{s['idm_buffer']:,} | {s['replay_buffer']:,} |"
+        )
+    v = record["versions"]
+    stack = ", ".join(
+        f"{k} {v[k]}" for k in ("gymnasium", "stable-baselines3", "torch", "numpy") if k in v
+    )
+    return "\n".join(
+        [
+            f"SAIL on {record['env']}, {record['demos']} teacher trajectories, seed "
+            f"{record['seed']}, {record['timesteps']:,} env steps, variant `{record['variant']}` "
+            f"(`{record['command']}`; {stack}; {record['cpu']}). I^s capacity "
+            f"{record['idm_buffer_size']:,} transitions ({record['idm_buffer_bound_mib']:.0f} MiB "
+            f"preallocated, touched as it fills), replay buffer {record['replay_buffer_size']:,}.",
+            "",
+            "| env steps | wall s | RSS MiB | I^s transitions | RB transitions |",
+            "|---|---|---|---|---|",
+            *rows,
+            "",
+            f"RSS after the first rollout {summary['rss_start_mib']:.1f} MiB, at half-time "
+            f"{summary['rss_half_mib']:.1f} MiB, at the end {summary['rss_end_mib']:.1f} MiB; "
+            f"peak {summary['peak_rss_mib']:.1f} MiB. Growth over the first half "
+            f"{summary['growth_first_half_mib']:+.1f} MiB, over the second half "
+            f"{summary['growth_second_half_mib']:+.1f} MiB.",
+            "",
+        ]
     )
 
 

@@ -378,12 +378,15 @@ def render(results: Path, out: Path) -> str:
     except ImportError:  # matplotlib is optional (installed on the compat stack)
         plot_lines = ["matplotlib is not installed: no plots (`pip install matplotlib`)."]
     versions = records[-1].get("versions", {})
-    teachers = sorted({r["teacher"] for r in records})
+    by_env: dict[str, set[str]] = {}
+    for r in records:
+        by_env.setdefault(canonical_env_name(r["env"]), set()).add(r["teacher"])
+    teachers = [f"{env} {'/'.join(sorted(kinds))}" for env, kinds in by_env.items()]
     episodes = sorted({r["eval_episodes"] for r in records})
     text = [
         "# LfO benchmark report",
         "",
-        f"Results: `{results.name}` ({len(records)} runs; teacher kind(s): {', '.join(teachers)}; "
+        f"Results: `{results.name}` ({len(records)} runs; teacher per env: {', '.join(teachers)}; "
         f"{', '.join(map(str, episodes))} held-out evaluation episodes per run). Our AER is "
         "the mean over runs (seeds) ± its std across runs; P = (AER - random) / "
         "(teacher - random) with the random and teacher returns measured by the same protocol. "

@@ -133,3 +133,41 @@ def test_full_npz_keeps_the_teacher_actions(tmp_path) -> None:
     with np.load(prepared["demos"]) as obs_only:
         assert "acts" not in obs_only
     assert json.loads((tmp_path / "CartPole-v1-scripted-refs-2.json").read_text())["teacher"] > 0
+
+
+def test_memory_benchmark_records_rss_per_rollout(tmp_path) -> None:
+    from benchmarks import memory
+
+    small = dict(
+        n_random_steps=500,
+        n_steps=250,
+        policy_gradient_steps=5,
+        idm_gradient_steps=5,
+        disc_gradient_steps=1,
+        disc_seq_len=8,
+    )
+    kwargs = json.dumps(small)
+    memory.main(
+        [
+            "--timesteps",
+            "1500",
+            "--demos",
+            "2",
+            "--variant",
+            "t",
+            "--kwargs",
+            kwargs,
+            "--out-dir",
+            str(tmp_path),
+            "--cache",
+            str(tmp_path / "data"),
+        ]
+    )
+    record = json.loads((tmp_path / "memory-t.json").read_text())
+    steps = [s["timesteps"] for s in record["samples"]]
+    assert steps == sorted(steps) and steps[-1] >= 1500 and len(steps) >= 4
+    assert all(s["rss_mib"] > 0 and s["peak_rss_mib"] >= s["rss_mib"] for s in record["samples"])
+    assert record["idm_buffer_bound_mib"] > 0 and record["peak_rss_mib"] >= record["rss_end_mib"]
+    assert record["samples"][-1]["idm_buffer"] <= record["idm_buffer_size"]
+    table = (tmp_path / "memory-t.md").read_text()
+    assert "| env steps | wall s | RSS MiB |" in table and f"{steps[-1]:,}" in table
