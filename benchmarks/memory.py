@@ -195,6 +195,8 @@ def render_markdown(record: dict[str, Any]) -> str:
             f"{summary['growth_first_half_mib']:+.1f} MiB, over the second half "
             f"{summary['growth_second_half_mib']:+.1f} MiB.",
             "",
+            f"![RSS over the run](memory-{record['variant']}.png)",
+            "",
         ]
     )
 
