@@ -206,6 +206,7 @@ ARGUMENT_CASES: list[tuple[dict[str, Any], str]] = [
     ({"idm_learning_rate": 0.0}, "idm_learning_rate must be a finite number > 0, got 0.0"),
     ({"learning_rate": float("nan")}, "learning_rate must be a finite number > 0, got nan"),
     ({"idm_holdout": -1}, "idm_holdout must be a non-negative integer, got -1"),
+    ({"idm_input": "sum"}, "idm_input must be 'delta' or 'concat', got 'sum'"),
 ]
 SAIL_ARGUMENT_CASES: list[tuple[dict[str, Any], str]] = [
     ({"filter_threshold": 1.5}, "filter_threshold must be a number in [0, 1], got 1.5"),
@@ -215,6 +216,7 @@ SAIL_ARGUMENT_CASES: list[tuple[dict[str, Any], str]] = [
     ({"generator_coef": float("inf")}, "generator_coef must be a finite number >= 0, got inf"),
     ({"disc_seq_len": 0}, "disc_seq_len must be a positive integer, got 0"),
     ({"disc_batch_size": 1.0}, "disc_batch_size must be a positive integer, got 1.0"),
+    ({"generator_action": "gumbel"}, "generator_action must be 'straight_through' or 'soft'"),
 ]
 CASES = [(cls, kw, msg) for cls in ALGOS for kw, msg in ARGUMENT_CASES] + [
     (SAIL, kw, msg) for kw, msg in SAIL_ARGUMENT_CASES

@@ -10,7 +10,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
-from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
@@ -340,26 +339,6 @@ def test_unsupported_action_space(env_id, match, cartpole_demos):
         SAIL("MlpPolicy", env_id, **FAST)
 
 
-class DictObsEnv(WalkEnv):
-    def __init__(self) -> None:
-        super().__init__()
-        self.observation_space = spaces.Dict({"x": self.observation_space})
-
-
-class MultiDiscreteEnv(WalkEnv):
-    def __init__(self) -> None:
-        super().__init__()
-        self.action_space = spaces.MultiDiscrete([3, 3])
-
-
-@pytest.mark.parametrize(
-    "env_cls, match", [(DictObsEnv, "Box observation"), (MultiDiscreteEnv, "Discrete action")]
-)
-def test_unsupported_spaces(env_cls, match):
-    with pytest.raises(TypeError, match=match):
-        SAIL("MlpPolicy", env_cls())
-
-
 def test_demos_that_do_not_match_the_env(walk_demos):
     from sail_sb3.demos import DemonstrationError
 
@@ -367,28 +346,7 @@ def test_demos_that_do_not_match_the_env(walk_demos):
         SAIL("MlpPolicy", "CartPole-v1", demonstrations=walk_demos)
 
 
-@pytest.mark.parametrize(
-    "kwargs, match",
-    [
-        ({"n_steps": 0}, "n_steps"),
-        ({"batch_size": -1}, "batch_size"),
-        ({"policy_gradient_steps": 1.5}, "policy_gradient_steps"),
-        ({"n_random_steps": 0}, "n_random_steps"),
-        ({"disc_batch_size": 0}, "disc_batch_size"),
-        ({"filter_threshold": 1.5}, "filter_threshold"),
-        ({"disc_dropout": -0.1}, "disc_dropout"),
-        ({"generator_action": "gumbel"}, "generator_action"),
-        ({"idm_input": "sum"}, "idm_input"),
-    ],
-)
-def test_bad_arguments(kwargs, match):
-    with pytest.raises(ValueError, match=match):
-        SAIL("MlpPolicy", WalkEnv(), **kwargs)
-
-
-def test_unknown_policy_name():
-    with pytest.raises(ValueError, match="unknown policy 'CnnPolicy'"):
-        SAIL("CnnPolicy", WalkEnv())
+# the tables of bad arguments, spaces and files for every algorithm: tests/test_bad_input.py
 
 
 @pytest.mark.parametrize("budget", [0, -5, 2.5])

@@ -63,25 +63,19 @@ def check_probability(name: str, value: Any) -> float:
     return float(value)
 
 
-def check_positive_number(name: str, value: Any) -> float:
-    """Return ``value`` if it is a finite number > 0, else raise a ``ValueError`` naming it."""
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float, np.integer, np.floating))
-        or not (np.isfinite(value) and value > 0)
-    ):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
-def check_non_negative_number(name: str, value: Any) -> float:
-    """Return ``value`` if it is a finite number >= 0, else raise a ``ValueError`` naming it."""
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float, np.integer, np.floating))
-        or not (np.isfinite(value) and value >= 0)
-    ):
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+def check_positive_number(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """Return ``value`` if it is a finite number > 0 (>= 0 with ``allow_zero``), else raise a
+    ``ValueError`` naming it."""
+    ok = (
+        not isinstance(value, bool)
+        and isinstance(value, (int, float, np.integer, np.floating))
+        and bool(np.isfinite(value))
+        and (value >= 0 if allow_zero else value > 0)
+    )
+    if not ok:
+        raise ValueError(
+            f"{name} must be a finite number {'>=' if allow_zero else '>'} 0, got {value!r}"
+        )
     return float(value)
 
 

@@ -37,8 +37,8 @@ from sail_sb3.common.buffers import StudentTrajectory
 from sail_sb3.common.lfo import (
     LfOAlgorithm,
     check_finite,
-    check_non_negative_number,
     check_positive_int,
+    check_positive_number,
     check_probability,
     one_hot,
 )
@@ -125,8 +125,12 @@ class SAIL(LfOAlgorithm):
         self.adversarial_loss = bool(adversarial_loss)
         self.discriminator_filter = bool(discriminator_filter)
         self.filter_threshold = check_probability("filter_threshold", filter_threshold)
-        self.generator_coef = check_non_negative_number("generator_coef", generator_coef)
-        self.adversarial_coef = check_non_negative_number("adversarial_coef", adversarial_coef)
+        self.generator_coef = check_positive_number(
+            "generator_coef", generator_coef, allow_zero=True
+        )
+        self.adversarial_coef = check_positive_number(
+            "adversarial_coef", adversarial_coef, allow_zero=True
+        )
         self.generator_action = generator_action
         self.generator_on_interactions = bool(generator_on_interactions)
         self.generator_net_arch = (
