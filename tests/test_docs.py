@@ -41,6 +41,7 @@ CHROMIUM = Path("/usr/bin/chromium")
 
 #: Examples that import ``imitation`` (installed on the compat stack only).
 NEEDS_IMITATION = {
+    "algo_gaifo",
     "demos_imitation",
     "gaifo_imitation",
     "imitation_bc",
@@ -116,7 +117,7 @@ def test_examples_state_their_real_budgets() -> None:
     """Examples run with tiny budgets; each says what a real run uses."""
     for path in EXAMPLES:
         text = path.read_text(encoding="utf-8")
-        if re.search(r"\b(SAIL|BCO|IUPE|GAIL|bc\.BC)\(", text):
+        if re.search(r"\b(SAIL|BCO|IUPE|GAIFO|GAIL|bc\.BC)\(", text):
             assert re.search(r"\b[Rr]eal\b", text), path.name
 
 
