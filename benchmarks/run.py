@@ -25,7 +25,7 @@ Profiles:
 * ``smoke``: tiny budgets, 1 seed, CartPole + Acrobot, 5 trajectories, 10 evaluation
   episodes; end to end in about a minute on one core (checks the plumbing, not quality).
 * ``paper``: the paper's protocol, sized for a 2-core machine in about 90 minutes (144 cells,
-  estimated ~95 min with ``--workers 2``; see ``PAPER_ESTIMATE`` for how): 4 envs, 3 seeds
+  estimated ~95 min with ``--workers 2``, measured ~99; see ``PAPER_ESTIMATE``): 4 envs, 3 seeds
   (the paper's 5 would take ~160 min), 100 held-out evaluation episodes; Table I at 25
   trajectories for every algorithm, Table II for SAIL at 1, 25, 50, 75, 100; SAIL/IUPE get
   30k env steps (60k on LunarLander), GAIL/GAIfO the same (equal-budget) and 80k (120k)
@@ -142,7 +142,9 @@ PROFILES: dict[str, Profile] = {
 #: SAIL 60 cells ~4500 s, IUPE 12 cells ~900 s, BCO + BC 24 cells ~360 s, GAIfO and GAIL 48
 #: cells ~2550 s each; about 10,900 core-seconds, 5,450 s on 2 workers, plus ~6 min of
 #: demonstration collection and reference evaluation in the main process: about 95 minutes.
-PAPER_ESTIMATE = "144 cells, about 95 minutes with --workers 2 (see the comment above)"
+#: Measured: the 144 cells' summed wall time was 11,904 s (about 99 minutes on 2 workers, run
+#: while other jobs shared the cores), see benchmarks/README.md.
+PAPER_ESTIMATE = "144 cells, about 95 minutes with --workers 2 (measured: ~99)"
 
 
 def _csv(text: str) -> list[str]:
