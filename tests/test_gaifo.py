@@ -119,3 +119,22 @@ def test_learns_cartpole(demos) -> None:
     rand = random_return(ENV, n_episodes=20).mean_return
     teacher = evaluate(scripted_teacher(ENV), ENV, n_episodes=20).mean_return
     assert performance(aer, rand, teacher) >= 0.3
+
+
+@requires_imitation
+def test_same_seed_same_run_different_seed_differs(demos) -> None:
+    def run(seed: int):
+        model = GAIFO(
+            "MlpPolicy", ENV, demonstrations=demos, seed=seed, allow_variable_horizon=True, **TINY
+        )
+        model.learn(256)
+        obs = np.random.default_rng(0).normal(size=(16, 4)).astype(np.float32)
+        probs = model.policy.get_distribution(model.policy.obs_to_tensor(obs)[0]).distribution.probs
+        return probs.detach().numpy(), [dict(h) for h in model.train_history]
+
+    a_probs, a_hist = run(0)
+    b_probs, b_hist = run(0)
+    c_probs, c_hist = run(1)
+    np.testing.assert_array_equal(a_probs, b_probs)  # identical weights
+    assert a_hist == b_hist  # identical logged losses, round by round
+    assert not np.array_equal(a_probs, c_probs) and a_hist != c_hist
