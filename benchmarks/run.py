@@ -165,9 +165,10 @@ def build_cells(
     episodes = eval_episodes or profile.eval_episodes
     cells: list[Cell] = []
 
-    def add(
-        algo: str, env: str, seed: int, n: int, steps: int, kind: str, variant: str = "default"
-    ) -> None:
+    # the teacher of each env: with "auto", the committed trained one, else the scripted one
+    kinds = {env: auto_teacher_kind(env) if teacher == "auto" else teacher for env in envs}
+
+    def add(algo: str, env: str, seed: int, n: int, steps: int, variant: str = "default") -> None:
         kwargs = tuple(sorted(profile.kwargs.get(algo, {}).items()))
         cells.append(
             Cell(
@@ -176,7 +177,7 @@ def build_cells(
                 seed=seed,
                 n_demos=n,
                 timesteps=steps,
-                teacher=kind,
+                teacher=kinds[env],
                 variant=variant,
                 kwargs=kwargs,
                 eval_episodes=episodes,
@@ -188,29 +189,21 @@ def build_cells(
     for algo in algos:
         for env in envs:
             name = canonical_env_name(env)
-            kind = auto_teacher_kind(env) if teacher == "auto" else teacher
             lfo = profile.lfo_budget[name]
             counts = demos or list(profile.demos if algo == "sail" else profile.baseline_demos)
             for n in counts:
                 for seed in range(seeds):
                     if algo in ("sail", "iupe"):
-                        add(algo, env, seed, n, lfo, kind)
+                        add(algo, env, seed, n, lfo)
                     elif algo == "bco":
-                        add(
-                            algo,
-                            env,
-                            seed,
-                            n,
-                            N_ACTIONS[name] * profile.bco_random_per_action,
-                            kind,
-                        )
+                        add(algo, env, seed, n, N_ACTIONS[name] * profile.bco_random_per_action)
                     elif algo == "bc":
-                        add(algo, env, seed, n, 0, kind)
+                        add(algo, env, seed, n, 0)
                     else:  # gaifo, gail
                         own = profile.adversarial_budget[name]
-                        add(algo, env, seed, n, lfo, kind, "equal-budget")
+                        add(algo, env, seed, n, lfo, "equal-budget")
                         if own != lfo:
-                            add(algo, env, seed, n, own, kind, "own-budget")
+                            add(algo, env, seed, n, own, "own-budget")
     return cells
 
 

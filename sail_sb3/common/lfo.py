@@ -692,16 +692,17 @@ class LfOAlgorithm(BaseAlgorithm):
             **kwargs: attributes to override on the loaded model.
         """
         _check_model_zip(path)
-        saved_algo = _saved_data(path).get("algorithm")
+        data = _saved_data(path)
+        saved_algo = data.get("algorithm")
         if saved_algo is not None and saved_algo != cls.__name__:
             raise ValueError(
                 f"{os.fspath(path)!r} holds a {saved_algo} model, not {cls.__name__}: load it "
                 f"with sail_sb3.{saved_algo.upper()}.load"
             )
-        _check_checkpoint_format(path)
+        _check_checkpoint_format(path, data)
         if isinstance(env, str):  # like the constructor (SB3's load wants an env object)
             env = maybe_make_env(env, 0)
-        plain = _plain_objects(path)
+        plain = _plain_objects(data)
         if env is not None and same_space(plain.get("observation_space"), env.observation_space):
             plain["observation_space"] = env.observation_space  # bounds spelled another way
         custom_objects = {**plain, **(custom_objects or {})}
@@ -774,13 +775,13 @@ def _check_model_zip(path: Any) -> None:
         )
 
 
-def _check_checkpoint_format(path: Any) -> None:
-    """Refuse, with an explanation, a checkpoint written by a newer ``sail_sb3`` layout.
+def _check_checkpoint_format(path: Any, data: dict[str, Any]) -> None:
+    """Refuse, with an explanation, a checkpoint (``data``: its :func:`_saved_data`) written by a
+    newer ``sail_sb3`` layout.
 
     Checkpoints written on another dependency stack (SB3 2.2 / numpy 1 vs SB3 2.9 / numpy 2)
     load: the spaces are rebuilt from plain values and the tensors need no pickles.
     """
-    data = _saved_data(path)
     saved = data.get("checkpoint_format", 1)
     if isinstance(saved, int) and saved > CHECKPOINT_FORMAT:
         by = (data.get("saved_with") or {}).get("sail_sb3", "a newer version")
@@ -804,10 +805,10 @@ def _saved_data(path: Any) -> dict[str, Any]:
     return data if isinstance(data, dict) else {}
 
 
-def _plain_objects(path: Any) -> dict[str, Any]:
+def _plain_objects(data: dict[str, Any]) -> dict[str, Any]:
     """Spaces of a saved zip rebuilt from their plain copy, instead of unpickling them (pickles
     of numpy arrays do not load across numpy 1 and 2); the schedule is rebuilt on load."""
-    plain = _saved_data(path).get("spaces")
+    plain = data.get("spaces")
     if not isinstance(plain, dict):
         return {}
     return {
