@@ -82,6 +82,7 @@ nav:
       - Saving, loading, resuming: guide/saving.md
       - Evaluation and P: guide/evaluation.md
       - Swapping SAIL in for BC or GAIL: guide/imitation.md
+      - Continuous actions: guide/continuous.md
   - Algorithms:
       - SAIL: algorithms/sail.md
       - BCO: algorithms/bco.md
@@ -95,6 +96,7 @@ nav:
       - GAIfO: api/gaifo.md
       - LfOAlgorithm: api/lfo.md
       - LfOPolicy: api/policies.md
+      - Action heads: api/actions.md
       - Networks: api/networks.md
       - Buffers: api/buffers.md
       - Demonstrations: api/demos.md

@@ -36,24 +36,28 @@ from sail_sb3.teachers import (
 
 
 def slim_teacher_zip(path: Path) -> None:
-    """Drop the optimizer's moment estimates from an SB3 zip (a teacher is only used to act).
+    """Drop the optimizers' moment estimates from an SB3 zip (a teacher is only used to act).
 
-    The optimizer's ``state`` (Adam's running averages, as large as the network twice over)
-    is emptied; its hyper-parameters are kept, so the zip loads with the usual
-    ``BaseAlgorithm.load`` and training can still resume (Adam re-initialises its state).
+    The ``state`` of every optimizer in the zip (``policy.optimizer.pth`` for PPO / DQN;
+    ``actor.optimizer.pth``, ``critic.optimizer.pth`` and ``ent_coef_optimizer.pth`` for
+    SAC / TD3: Adam's running averages, as large as the networks twice over) is emptied; their
+    hyper-parameters are kept, so the zip loads with the usual ``BaseAlgorithm.load`` and
+    training can still resume (Adam re-initialises its state).
 
     Args:
         path: the zip to rewrite in place.
     """
     with zipfile.ZipFile(path) as archive:
         members = {name: archive.read(name) for name in archive.namelist()}
-    if "policy.optimizer.pth" not in members:
+    optimizers = [name for name in members if name.endswith("optimizer.pth")]
+    if not optimizers:
         return
-    state = torch.load(io.BytesIO(members["policy.optimizer.pth"]), weights_only=False)
-    state["state"] = {}
-    buffer = io.BytesIO()
-    torch.save(state, buffer)
-    members["policy.optimizer.pth"] = buffer.getvalue()
+    for name in optimizers:
+        state = torch.load(io.BytesIO(members[name]), weights_only=False)
+        state["state"] = {}
+        buffer = io.BytesIO()
+        torch.save(state, buffer)
+        members[name] = buffer.getvalue()
     tmp = path.with_suffix(".tmp")
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as archive:
         for name, content in members.items():
@@ -119,7 +123,7 @@ def run_env(
             train_teacher(env_id, seed=seed, total_timesteps=n_timesteps, cache_dir=out)
             slim_teacher_zip(out / f"{name}.zip")
             train_s = time.perf_counter() - start
-        model = load_sb3_teacher(out / f"{name}.zip", env_id)
+        model = load_sb3_teacher(out / f"{name}.zip", env_id, algo=config.algo)
         start = time.perf_counter()
         result = evaluate(model, env_id, n_episodes=episodes)
         trained = _entry(result, band, time.perf_counter() - start)
@@ -145,7 +149,7 @@ def run_env(
 
 def _table(results: dict[str, Any]) -> str:
     lines = [
-        f"{'env':<16} {'teacher':<9} {'algo':<5} {'mean':>9} {'std':>8} {'band':>7} "
+        f"{'env':<24} {'teacher':<9} {'algo':<5} {'mean':>9} {'std':>8} {'band':>7} "
         f"{'pass':>5} {'train s':>8}"
     ]
     for name, entry in results.items():
@@ -157,7 +161,7 @@ def _table(results: dict[str, Any]) -> str:
             passed = "-" if "passed" not in e else ("yes" if e["passed"] else "NO")
             train_s = e.get("train_wall_s")
             lines.append(
-                f"{name:<16} {kind:<9} {algo:<5} {e['mean_return']:>9.2f} "
+                f"{name:<24} {kind:<9} {algo:<5} {e['mean_return']:>9.2f} "
                 f"{e['std_return']:>8.2f} {entry['band']:>7.1f} {passed:>5} "
                 f"{'-' if train_s is None else f'{train_s:.0f}':>8}"
             )

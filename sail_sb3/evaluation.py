@@ -22,9 +22,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from sail_sb3.common.compat import resolve_env_id, versions
-
-#: First seed of evaluation episodes. Every seed used for training is smaller.
-EVAL_SEED = 1_000_000
+from sail_sb3.seeds import EVAL_SEED as EVAL_SEED  # re-exported: defined with the seed ranges
 
 #: Default number of evaluation episodes.
 N_EVAL_EPISODES = 100

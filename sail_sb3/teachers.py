@@ -1,18 +1,23 @@
-"""Teachers (experts) for the paper's environments: scripted controllers and trained agents.
+"""Teachers (experts) for the paper's environments and for continuous-action ones.
 
 Two kinds of teacher are available:
 
 * **scripted**: hand-written controllers (:class:`ScriptedTeacher`), deterministic and
   instantaneous to build. Only controllers that reach their environment's band
-  (:data:`TEACHER_BANDS`) on 100 held-out evaluation episodes are shipped.
+  (:data:`TEACHER_BANDS`) on 100 held-out evaluation episodes are shipped. The discrete ones
+  (CartPole, MountainCar, Acrobot, LunarLander) return integer actions; those of the
+  continuous (``Box``) environments (Pendulum, MountainCarContinuous, LunarLanderContinuous)
+  return ``float32`` arrays of the action space's shape.
 * **trained**: Stable-Baselines3 agents trained with rl-zoo3's published hyper-parameters
-  (:data:`TEACHER_CONFIGS`, :func:`train_teacher`). Trained zips are looked up in the cache
-  directory (:func:`teacher_cache_dir`) and then in the repository's committed
-  ``benchmarks/teachers/`` folder.
+  (:data:`TEACHER_CONFIGS`, :func:`train_teacher`; PPO, DQN or SAC). Trained zips are looked
+  up in the cache directory (:func:`teacher_cache_dir`) and then in the repository's
+  committed ``benchmarks/teachers/`` folder, and loaded with the class of their own algorithm
+  (:func:`teacher_algorithm`).
 
 Saved zips load on both supported stacks (gymnasium 0.29 / SB3 2.2 and gymnasium 1.x / SB3
 2.9) whichever stack saved them: :func:`load_sb3_teacher` replaces every pickled object that
-differs between the stacks (schedules, spaces, rollout bookkeeping) with fresh ones.
+differs between the stacks (schedules, spaces, action noise, rollout bookkeeping) with fresh
+ones.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import sail_sb3
 from sail_sb3.common.compat import canonical_env_name, make_env, resolve_env_id
 
 __all__ = [
+    "SB3_ALGOS",
     "TEACHER_BANDS",
     "TEACHER_CONFIGS",
     "TEACHER_DIR_ENV_VAR",
@@ -43,9 +49,11 @@ __all__ = [
     "load_sb3_teacher",
     "load_teacher",
     "scripted_teacher",
+    "teacher_algorithm",
     "teacher_cache_dir",
     "teacher_path",
     "train_teacher",
+    "zip_algorithms",
 ]
 
 #: Minimum mean return (100 held-out episodes of :func:`sail_sb3.evaluation.evaluate`) a
@@ -55,6 +63,9 @@ TEACHER_BANDS: dict[str, float] = {
     "MountainCar-v0": -110.0,
     "Acrobot-v1": -85.0,
     "LunarLander": 230.0,
+    "Pendulum-v1": -160.0,
+    "MountainCarContinuous-v0": 90.0,
+    "LunarLanderContinuous": 230.0,
 }
 
 #: Environment variable naming the directory of trained teachers.
@@ -69,15 +80,20 @@ TEACHER_DIR_ENV_VAR = "SAIL_SB3_TEACHER_DIR"
 class ScriptedTeacher:
     """A hand-written controller with Stable-Baselines3's ``predict`` interface.
 
-    Works on a single observation (returns a 0-d action array, as SB3 does for a
-    non-vectorised observation) or on a batch (returns one action per row), so it can be passed
-    to :func:`stable_baselines3.common.evaluation.evaluate_policy`, to
+    Works on a single observation (returns one action, as SB3 does for a non-vectorised
+    observation) or on a batch (returns one action per row), so it can be passed to
+    :func:`stable_baselines3.common.evaluation.evaluate_policy`, to
     :func:`sail_sb3.evaluation.evaluate` and to ``imitation``'s ``rollout`` helpers.
+
+    Discrete action spaces get ``int64`` actions (a 0-d array for one observation, ``(n,)``
+    for a batch); ``Box`` action spaces get ``float32`` actions of the space's shape
+    (``(n, *shape)`` for a batch), clipped to its bounds, as SB3's ``predict`` returns them.
 
     Args:
         env_id: environment id the controller is written for (resolved with
             :func:`~sail_sb3.common.compat.resolve_env_id`).
-        controller: maps one observation (1-D array) to one discrete action.
+        controller: maps one observation (1-D array) to one action: an integer for a
+            discrete action space, an array (or scalar) of the ``Box``'s shape otherwise.
         name: a short description of the controller.
         observation_space: the environment's observation space; built from a fresh
             environment when omitted.
@@ -94,7 +110,7 @@ class ScriptedTeacher:
     def __init__(
         self,
         env_id: str,
-        controller: Callable[[np.ndarray], int],
+        controller: Callable[[np.ndarray], Any],
         *,
         name: str = "",
         observation_space: gym.spaces.Space | None = None,
@@ -104,12 +120,21 @@ class ScriptedTeacher:
         self.controller = controller
         self.name = name or getattr(controller, "__name__", "scripted")
         if observation_space is None or action_space is None:
-            env = gym.make(self.env_id)
+            env = make_env(self.env_id)
             observation_space = observation_space or env.observation_space
             action_space = action_space or env.action_space
             env.close()
         self.observation_space = observation_space
         self.action_space = action_space
+
+    def _action(self, obs: np.ndarray) -> Any:
+        """One controller action in the action space's dtype and shape."""
+        action = self.controller(obs)
+        space = self.action_space
+        if isinstance(space, gym.spaces.Box):
+            out = np.asarray(action, dtype=np.float32).reshape(space.shape)
+            return np.clip(out, space.low, space.high)
+        return action
 
     def predict(
         self,
@@ -129,8 +154,9 @@ class ScriptedTeacher:
                 compatibility.
 
         Returns:
-            ``(actions, None)``: a 0-d integer array for a single observation, or an ``(n,)``
-            integer array for a batch.
+            ``(actions, None)``. Discrete spaces: a 0-d ``int64`` array for a single
+            observation, an ``(n,)`` one for a batch. ``Box`` spaces: a ``float32`` array of
+            shape ``action_space.shape`` for a single observation, ``(n, *shape)`` for a batch.
 
         Raises:
             ValueError: if the observation's shape matches neither a single observation nor a
@@ -138,10 +164,11 @@ class ScriptedTeacher:
         """
         obs = np.asarray(observation, dtype=np.float64)
         shape = tuple(self.observation_space.shape or ())
+        dtype = np.float32 if isinstance(self.action_space, gym.spaces.Box) else np.int64
         if obs.shape == shape:
-            return np.asarray(self.controller(obs), dtype=np.int64), None
+            return np.asarray(self._action(obs), dtype=dtype), None
         if obs.ndim == len(shape) + 1 and obs.shape[1:] == shape:
-            actions = np.array([self.controller(o) for o in obs], dtype=np.int64)
+            actions = np.array([self._action(o) for o in obs], dtype=dtype)
             return actions, None
         raise ValueError(
             f"observation of shape {obs.shape} matches neither {shape} nor (n, *{shape})"
@@ -249,11 +276,109 @@ def lunar_lander_controller(obs: np.ndarray) -> int:
     return int(heuristic(_LUNAR_DISCRETE, obs))
 
 
-_SCRIPTED: dict[str, tuple[Callable[[np.ndarray], int], str]] = {
+#: Gains of the Pendulum balance controller ``u = -(k_theta theta + k_omega theta_dot)``
+#: (close to the discrete-time LQR gains of the linearised pendulum for ``Q = diag(1, 0.1)``,
+#: ``R = 0.1``: 9.8 and 2.3).
+PENDULUM_BALANCE_GAINS = (10.0, 2.5)
+
+#: The Pendulum controller balances (linear feedback) where ``cos(theta)`` exceeds this and
+#: swings (energy pumping) elsewhere.
+PENDULUM_BALANCE_COS = 0.9
+
+
+def pendulum_controller(obs: np.ndarray) -> np.ndarray:
+    """Energy-based swing-up and linear balance controller for Pendulum.
+
+    The pendulum's dynamics are ``theta'' = 15 sin(theta) + 3 u`` (``g = 10``, ``m = l = 1``),
+    so ``E = theta_dot**2 / 2 + 15 (cos(theta) - 1)`` is 0 upright at rest and
+    ``dE/dt = 3 u theta_dot``. Near the top (``cos(theta) >`` :data:`PENDULUM_BALANCE_COS`) a
+    linear state feedback (:data:`PENDULUM_BALANCE_GAINS`) balances the pole; elsewhere full
+    torque along ``theta_dot`` pumps energy in while ``E < 0`` and against it brakes while
+    ``E >= 0`` (at rest, the first push is ``+2``).
+
+    Args:
+        obs: ``[cos theta, sin theta, theta_dot]`` (``theta = 0`` upright).
+
+    Returns:
+        The torque, shape ``(1,)``, in ``[-2, 2]``.
+    """
+    cos_t, sin_t, theta_dot = float(obs[0]), float(obs[1]), float(obs[2])
+    if cos_t > PENDULUM_BALANCE_COS:
+        k_theta, k_omega = PENDULUM_BALANCE_GAINS
+        torque = -(k_theta * float(np.arctan2(sin_t, cos_t)) + k_omega * theta_dot)
+    else:
+        energy = 0.5 * theta_dot**2 + 15.0 * (cos_t - 1.0)
+        direction = 1.0 if theta_dot >= 0.0 else -1.0
+        torque = 2.0 * direction if energy < 0.0 else -2.0 * direction
+    return np.array([np.clip(torque, -2.0, 2.0)], dtype=np.float32)
+
+
+#: Force of the MountainCarContinuous controller: the action costs ``0.1 * force**2`` per
+#: step, so a half push climbs in more steps (about 145 instead of 80) for less total cost
+#: (measured on start positions ``[-0.6, -0.4]``: 96.4 mean return at 0.5, 92.1 at 1.0; below
+#: about 0.2 the car no longer climbs).
+MOUNTAIN_CAR_CONTINUOUS_FORCE = 0.5
+
+#: Start positions left of this push right first, the others push left first (measured with
+#: :data:`MOUNTAIN_CAR_CONTINUOUS_FORCE`: the better of the two first moves for each start
+#: position of ``[-0.6, -0.4]``; the valley bottom is at ``-pi / 6 = -0.524``).
+MOUNTAIN_CAR_CONTINUOUS_FIRST_PUSH_THRESHOLD = -0.51
+
+
+def mountain_car_continuous_controller(obs: np.ndarray) -> np.ndarray:
+    """Energy-pumping controller for MountainCarContinuous: push along the velocity.
+
+    The force is :data:`MOUNTAIN_CAR_CONTINUOUS_FORCE` in the direction of the velocity. At
+    rest (the start of an episode, or against the left wall) the first push is chosen by
+    position: right when left of :data:`MOUNTAIN_CAR_CONTINUOUS_FIRST_PUSH_THRESHOLD`, else
+    left.
+
+    Args:
+        obs: ``[position, velocity]``.
+
+    Returns:
+        The force, shape ``(1,)``, in ``[-1, 1]``.
+    """
+    position, velocity = float(obs[0]), float(obs[1])
+    if velocity == 0.0:
+        direction = 1.0 if position < MOUNTAIN_CAR_CONTINUOUS_FIRST_PUSH_THRESHOLD else -1.0
+    else:
+        direction = 1.0 if velocity > 0.0 else -1.0
+    return np.array([direction * MOUNTAIN_CAR_CONTINUOUS_FORCE], dtype=np.float32)
+
+
+_LUNAR_CONTINUOUS = types.SimpleNamespace(continuous=True)
+_LUNAR_CONTINUOUS.unwrapped = _LUNAR_CONTINUOUS
+
+
+def lunar_lander_continuous_controller(obs: np.ndarray) -> np.ndarray:
+    """Gymnasium's own LunarLander ``heuristic`` (continuous actions).
+
+    Args:
+        obs: the 8-dimensional LunarLander observation.
+
+    Returns:
+        ``[main engine, lateral engines]``, shape ``(2,)``, in ``[-1, 1]``.
+    """
+    from gymnasium.envs.box2d.lunar_lander import heuristic
+
+    return np.asarray(heuristic(_LUNAR_CONTINUOUS, obs), dtype=np.float32)
+
+
+_SCRIPTED: dict[str, tuple[Callable[[np.ndarray], Any], str]] = {
     "CartPole-v1": (cartpole_controller, "LQR-like linear state feedback"),
     "MountainCar-v0": (mountain_car_controller, "velocity bang-bang, position-chosen first push"),
     "Acrobot-v1": (acrobot_controller, "torque along dtheta2 - 0.4 dtheta1"),
     "LunarLander": (lunar_lander_controller, "gymnasium lunar_lander.heuristic"),
+    "Pendulum-v1": (pendulum_controller, "energy swing-up, linear balance near the top"),
+    "MountainCarContinuous-v0": (
+        mountain_car_continuous_controller,
+        "half force along the velocity, position-chosen first push",
+    ),
+    "LunarLanderContinuous": (
+        lunar_lander_continuous_controller,
+        "gymnasium lunar_lander.heuristic (continuous)",
+    ),
 }
 
 
@@ -335,14 +460,15 @@ class TeacherConfig:
     """How a trained teacher is trained.
 
     Attributes:
-        algo: Stable-Baselines3 algorithm name (``"PPO"`` or ``"DQN"``).
+        algo: Stable-Baselines3 algorithm name (``"PPO"``, ``"DQN"``, ``"SAC"`` or ``"TD3"``);
+            :func:`load_sb3_teacher` loads the zip with this class.
         n_timesteps: default number of training steps.
         n_envs: number of parallel training environments.
         hyperparams: keyword arguments of the algorithm's constructor (rl-zoo3's values).
         source: where the hyper-parameters come from.
     """
 
-    algo: Literal["PPO", "DQN"]
+    algo: Literal["PPO", "DQN", "SAC", "TD3"]
     n_timesteps: int
     n_envs: int
     hyperparams: dict[str, Any]
@@ -414,16 +540,128 @@ TEACHER_CONFIGS: dict[str, TeacherConfig] = {
         hyperparams=dict(_DQN_ACROBOT),
         source="rl-zoo3 hyperparams/dqn.yml (LunarLander-v2)",
     ),
+    "Pendulum-v1": TeacherConfig(
+        algo="SAC",
+        n_timesteps=20_000,
+        n_envs=1,
+        # rl-zoo3 sets only the learning rate; everything else is SB3's SAC default.
+        hyperparams=dict(learning_rate=1e-3),
+        source="rl-zoo3 hyperparams/sac.yml (Pendulum-v1)",
+    ),
+    "MountainCarContinuous-v0": TeacherConfig(
+        algo="SAC",
+        n_timesteps=50_000,
+        n_envs=1,
+        hyperparams=dict(
+            learning_rate=3e-4,
+            buffer_size=50_000,
+            batch_size=512,
+            ent_coef=0.1,
+            train_freq=32,
+            gradient_steps=32,
+            gamma=0.9999,
+            tau=0.01,
+            learning_starts=0,
+            use_sde=True,
+            policy_kwargs=dict(log_std_init=-3.67, net_arch=[64, 64]),
+        ),
+        source="rl-zoo3 hyperparams/sac.yml (MountainCarContinuous-v0)",
+    ),
+}
+
+
+#: SB3 algorithm classes a teacher zip can be loaded with, by name.
+SB3_ALGOS: tuple[str, ...] = ("A2C", "DDPG", "DQN", "PPO", "SAC", "TD3")
+
+#: Module of the policy class each SB3 algorithm saves (``data["policy_class"]["__module__"]``
+#: in its zip). A2C and PPO share ``common.policies``, DDPG uses TD3's policies: those zips
+#: alone do not tell their algorithm apart.
+_POLICY_MODULES: dict[str, str] = {
+    "A2C": "stable_baselines3.common.policies",
+    "PPO": "stable_baselines3.common.policies",
+    "DQN": "stable_baselines3.dqn.policies",
+    "SAC": "stable_baselines3.sac.policies",
+    "TD3": "stable_baselines3.td3.policies",
+    "DDPG": "stable_baselines3.td3.policies",
 }
 
 
 def _algo_class(algo: str) -> type[Any]:
-    from stable_baselines3 import DQN, PPO
+    import stable_baselines3
 
-    classes: dict[str, type[Any]] = {"PPO": PPO, "DQN": DQN}
-    if algo not in classes:
-        raise ValueError(f"unknown algorithm {algo!r}; expected one of {sorted(classes)}")
-    return classes[algo]
+    name = algo.upper()
+    if name not in SB3_ALGOS:
+        raise ValueError(f"unknown algorithm {algo!r}; expected one of {list(SB3_ALGOS)}")
+    return getattr(stable_baselines3, name)  # type: ignore[no-any-return]
+
+
+def _zip_policy_module(path: Path) -> str:
+    """Module of the policy class recorded in an SB3 zip's ``data`` (``""`` if absent)."""
+    import json
+    import zipfile
+
+    with zipfile.ZipFile(path) as archive:
+        data = json.loads(archive.read("data").decode("utf-8"))
+    return str(data.get("policy_class", {}).get("__module__", ""))
+
+
+def zip_algorithms(path: str | os.PathLike[str]) -> list[str]:
+    """The SB3 algorithms whose policy class matches the one recorded in a zip.
+
+    Args:
+        path: an SB3 zip.
+
+    Returns:
+        The matching names of :data:`SB3_ALGOS` (e.g. ``["SAC"]``, or ``["A2C", "PPO"]`` for
+        an on-policy zip), empty when the policy class is not one of SB3's.
+    """
+    module = _zip_policy_module(Path(path))
+    return [algo for algo in SB3_ALGOS if _POLICY_MODULES[algo] == module]
+
+
+def teacher_algorithm(path: str | os.PathLike[str], env_id: str, algo: str | None = None) -> str:
+    """The SB3 algorithm a teacher zip is loaded with.
+
+    In order: ``algo`` when given; else the :data:`TEACHER_CONFIGS` recipe's ``algo`` when it
+    matches the zip's policy class; else the only algorithm the zip's policy class belongs to;
+    else ``"PPO"`` for an on-policy (A2C/PPO) zip without a recipe.
+
+    Args:
+        path: the zip.
+        env_id: the environment the teacher acts in (selects the recipe).
+        algo: explicit algorithm name (case-insensitive).
+
+    Returns:
+        One of :data:`SB3_ALGOS`.
+
+    Raises:
+        ValueError: if ``algo`` is unknown or contradicts the zip's policy class, or the zip's
+            policy class is not one of SB3's and no ``algo`` is given.
+    """
+    candidates = zip_algorithms(path)
+    if algo is not None:
+        name = algo.upper()
+        _algo_class(name)
+        if candidates and name not in candidates:
+            raise ValueError(
+                f"{path} holds a {' / '.join(candidates)} policy, not {name}: pass the "
+                "algorithm it was trained with"
+            )
+        return name
+    canonical = canonical_env_name(resolve_env_id(env_id))
+    recipe = TEACHER_CONFIGS.get(canonical)
+    if recipe is not None and recipe.algo in candidates:
+        return recipe.algo
+    if len(candidates) == 1:
+        return candidates[0]
+    if "PPO" in candidates:
+        return "PPO"
+    if "TD3" in candidates:
+        return "TD3"
+    raise ValueError(
+        f"cannot tell the SB3 algorithm of {path} (policy class from "
+        f"{_zip_policy_module(Path(path))!r}): pass algo=one of {list(SB3_ALGOS)}"
+    )
 
 
 def _config(env_id: str) -> tuple[str, TeacherConfig]:
@@ -533,6 +771,10 @@ def _load_custom_objects(env_id: str) -> dict[str, Any]:
         "clip_range": hyperparams.get("clip_range", 0.2),
         "clip_range_vf": None,
         "exploration_schedule": _constant(0.0),
+        # Off-policy algorithms: the action noise (numpy arrays) is not needed to act, and
+        # ``_setup_model`` picks SB3's own replay buffer class when it is None.
+        "action_noise": None,
+        "replay_buffer_class": None,
         # Rollout bookkeeping (numpy arrays, deques) may have been pickled by another numpy.
         "_last_obs": None,
         "_last_original_obs": None,
@@ -544,37 +786,41 @@ def _load_custom_objects(env_id: str) -> dict[str, Any]:
     return objects
 
 
-def load_sb3_teacher(path: str | os.PathLike[str], env_id: str, *, device: str = "cpu") -> Any:
+def load_sb3_teacher(
+    path: str | os.PathLike[str],
+    env_id: str,
+    *,
+    algo: str | None = None,
+    device: str = "cpu",
+) -> Any:
     """Load a Stable-Baselines3 teacher zip saved by either supported stack.
 
-    The pickled schedules are replaced by the :data:`TEACHER_CONFIGS` recipe's
+    The zip is loaded with the class of its algorithm (:func:`teacher_algorithm`: ``algo``,
+    else the :data:`TEACHER_CONFIGS` recipe's, else the one the zip's policy class tells), so
+    a SAC or TD3 zip loads as SAC or TD3. The pickled schedules are replaced by the recipe's
     ``learning_rate`` / ``clip_range`` (SB3 defaults for environments without a recipe), the
-    spaces by those of a fresh environment, and the rollout bookkeeping (last observation,
-    episode-info buffers) is reset, as on a fresh model.
+    spaces by those of a fresh environment, the action noise and replay-buffer class by
+    SB3's defaults, and the rollout bookkeeping (last observation, episode-info buffers) is
+    reset, as on a fresh model.
 
     Args:
         path: the zip file.
         env_id: the environment the teacher acts in (its spaces replace the pickled ones).
+        algo: the SB3 algorithm name (``"PPO"``, ``"DQN"``, ``"SAC"``, ...); see
+            :func:`teacher_algorithm` for the default.
         device: torch device of the loaded policy.
 
     Returns:
-        The loaded model (PPO or DQN, read from the zip's metadata).
+        The loaded model, an instance of its algorithm's class.
 
     Raises:
         FileNotFoundError: if ``path`` does not exist.
+        ValueError: if ``algo`` contradicts the zip or the algorithm cannot be told.
     """
-    import json
-    import zipfile
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no teacher zip at {path}")
-    with zipfile.ZipFile(path) as archive:
-        data = json.loads(archive.read("data").decode("utf-8"))
-    # The policy class is pickled, but its module is readable in the JSON description.
-    policy_module = str(data.get("policy_class", {}).get("__module__", ""))
-    algo = "DQN" if ".dqn." in policy_module else "PPO"
-    algo_cls = _algo_class(algo)
+    algo_cls = _algo_class(teacher_algorithm(path, env_id, algo))
     with warnings.catch_warnings():
         # SB3 >= 2.4 loading a DQN saved by SB3 < 2.4 truncates the optimizer state (which
         # also covered the target network) and says so; harmless for a teacher.

@@ -12,7 +12,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
@@ -161,11 +160,60 @@ class WideWalk(WalkEnv):
         self.observation_space = spaces.Box(-50.0, 50.0, shape=(1,), dtype=np.float32)
 
 
+class BoxActionsWalk(WalkEnv):
+    """The walk with a Box action space of the given bounds and dtype."""
+
+    def __init__(self, low: Any, high: Any, dtype: Any = np.float32) -> None:
+        super().__init__()
+        self.action_space = spaces.Box(low, high, shape=(1,), dtype=dtype)
+
+
 ENV_CASES: list[tuple[str, Callable[[], Any], type, list[str]]] = [
     ("dict-observations", DictObsWalk, TypeError, ["Dict", "Box observation"]),
-    ("multidiscrete-actions", MultiDiscreteWalk, TypeError, ["MultiDiscrete", "Discrete action"]),
-    ("continuous-actions", lambda: gym.make("Pendulum-v1"), TypeError, ["Box", "Discrete action"]),
+    (
+        "multidiscrete-actions",
+        MultiDiscreteWalk,
+        TypeError,
+        ["MultiDiscrete", "Discrete or a Box action"],
+    ),
+    (
+        "multibinary-actions",
+        lambda: _with_actions(spaces.MultiBinary(2)),
+        TypeError,
+        ["MultiBinary", "not supported"],
+    ),
+    (
+        "unbounded-box-actions",
+        lambda: BoxActionsWalk(-np.inf, np.inf),
+        ValueError,
+        ["unbounded", "ClipAction"],
+    ),
+    (
+        "half-bounded-box-actions",
+        lambda: BoxActionsWalk(-1.0, np.inf),
+        ValueError,
+        ["unbounded", "finite bounds"],
+    ),
+    ("nan-box-bounds", lambda: _nan_low(BoxActionsWalk(-1.0, 1.0)), ValueError, ["NaN bounds"]),
+    (
+        "integer-box-actions",
+        lambda: BoxActionsWalk(-1, 1, dtype=np.int64),
+        TypeError,
+        ["int64", "floating dtype"],
+    ),
 ]
+
+
+def _nan_low(env: WalkEnv) -> WalkEnv:
+    # gymnasium 1.x refuses NaN bounds in Box(); a space can still get them afterwards.
+    env.action_space.low[:] = np.nan  # type: ignore[attr-defined]
+    return env
+
+
+def _with_actions(space: spaces.Space) -> WalkEnv:
+    env = WalkEnv()
+    env.action_space = space
+    return env
 
 
 @pytest.mark.parametrize("cls", ALGOS, ids=lambda c: c.__name__)
@@ -207,6 +255,9 @@ ARGUMENT_CASES: list[tuple[dict[str, Any], str]] = [
     ({"learning_rate": float("nan")}, "learning_rate must be a finite number > 0, got nan"),
     ({"idm_holdout": -1}, "idm_holdout must be a non-negative integer, got -1"),
     ({"idm_input": "sum"}, "idm_input must be 'delta' or 'concat', got 'sum'"),
+    ({"bc_loss": "l1"}, "bc_loss must be 'nll', 'mse' or None, got 'l1'"),
+    ({"bc_loss": "mse"}, "bc_loss='mse' needs a Box action space"),  # the walk is Discrete
+    ({"policy_kwargs": {"squash_output": True}}, "squash_output=True needs a Box action space"),
 ]
 SAIL_ARGUMENT_CASES: list[tuple[dict[str, Any], str]] = [
     ({"filter_threshold": 1.5}, "filter_threshold must be a number in [0, 1], got 1.5"),
@@ -217,6 +268,7 @@ SAIL_ARGUMENT_CASES: list[tuple[dict[str, Any], str]] = [
     ({"disc_seq_len": 0}, "disc_seq_len must be a positive integer, got 0"),
     ({"disc_batch_size": 1.0}, "disc_batch_size must be a positive integer, got 1.0"),
     ({"generator_action": "gumbel"}, "generator_action must be 'straight_through' or 'soft'"),
+    ({"generator_action": "mean"}, "generator_action must be 'straight_through' or 'soft' for a"),
 ]
 CASES = [(cls, kw, msg) for cls in ALGOS for kw, msg in ARGUMENT_CASES] + [
     (SAIL, kw, msg) for kw, msg in SAIL_ARGUMENT_CASES

@@ -140,7 +140,7 @@ def test_shipped_goal_functions():
     landed[-1, 0] = 0.5  # outside the flags
     assert not lunar_lander_goal(_traj(landed))
     with pytest.raises(ValueError, match="no goal-aware function"):
-        goal_for("Pendulum-v1")
+        goal_for("FrozenLake-v1")
 
 
 @pytest.mark.parametrize("alpha", [-1, "x", True])
@@ -172,7 +172,7 @@ def test_same_seed_same_actions_different_seed_differs(cls):
             **({"alpha": 0.2} if cls is BCO else {"goal_fn": lambda t: True}),
         )
         model.learn(500)
-        return model.policy.logits(th.as_tensor(obs)).detach().numpy()
+        return model.policy.action_params(th.as_tensor(obs)).detach().numpy()
 
     a, b, c = run(7), run(7), run(8)
     np.testing.assert_array_equal(a, b)

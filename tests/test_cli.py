@@ -145,7 +145,17 @@ def test_missing_model_path(tmp_path: Path, capsys: pytest.CaptureFixture) -> No
         (["teacher", "--env", "NoSuchEnv-v0", "--kind", "scripted"], "NoSuchEnv-v0"),
         (["evaluate", "--env", "NoSuchEnv-v0", "--teacher"], "NoSuchEnv-v0"),
         (
-            ["collect", "--env", "Pendulum-v1", "--kind", "scripted", "--n", "1", "--out", "x.npz"],
+            [
+                "collect",
+                "--env",
+                "FrozenLake-v1",
+                "--kind",
+                "scripted",
+                "--n",
+                "1",
+                "--out",
+                "x.npz",
+            ],
             "no scripted teacher",
         ),
         (["teacher", "--env", "CartPole-v1", "--kind", "scripted", "--train"], "--kind"),

@@ -19,16 +19,17 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 from hypothesis.extra import numpy as hnp  # noqa: E402
 
-from sail_sb3 import demos as demos_module  # noqa: E402
 from sail_sb3.common.compat import imitation_available  # noqa: E402
 from sail_sb3.demos import (  # noqa: E402
     DemonstrationError,
     StateDemonstrations,
     Trajectory,
     collect_trajectories,
+    imitation_io,
     load_demonstrations,
     observation_only,
     save_demonstrations,
+    writers,
 )
 from sail_sb3.evaluation import EVAL_SEED  # noqa: E402
 from tests.conftest import requires_imitation  # noqa: E402
@@ -237,7 +238,8 @@ def test_space_casts_same_kind_only() -> None:
 
 
 def test_save_imitation_format_needs_imitation(tmp_path: Path, monkeypatch: Any) -> None:
-    monkeypatch.setattr(demos_module, "imitation_available", lambda: False)
+    for module in (imitation_io, writers):  # the modules that ask whether imitation is there
+        monkeypatch.setattr(module, "imitation_available", lambda: False)
     with pytest.raises(ImportError, match=r"pip install sail-sb3\[imitation\]"):
         save_demonstrations(episodes([3]), tmp_path / "dir", format="auto")
     with pytest.raises(ImportError, match=r"pip install sail-sb3\[imitation\]"):

@@ -187,7 +187,7 @@ def test_runs_depend_only_on_the_model_seed(name, demos):
         model.learn(700)
         obs = np.linspace(-5, 5, 21, dtype=np.float32).reshape(-1, 1)
         with th.no_grad():
-            logits = model.policy.logits(th.as_tensor(obs)).numpy()
+            logits = model.policy.action_params(th.as_tensor(obs)).numpy()
         return model.predict(obs, deterministic=True)[0], dict(model.last_train_stats), logits
 
     a_actions, a_stats, a_logits = run(1)

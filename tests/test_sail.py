@@ -327,16 +327,12 @@ def test_filter_switch(cartpole_demos):
 
 
 # --------------------------------------------------------------------- bad input
-@pytest.mark.parametrize(
-    "env_id, match",
-    [("Pendulum-v1", "Discrete action space"), ("CartPole-v1", None)],
-)
-def test_unsupported_action_space(env_id, match, cartpole_demos):
-    if match is None:
-        SAIL("MlpPolicy", env_id, **FAST)  # supported: no error
-        return
-    with pytest.raises(TypeError, match=match):
-        SAIL("MlpPolicy", env_id, **FAST)
+def test_declares_its_supported_action_spaces():
+    # as SB3's algorithms do; the refusals of other spaces are in test_bad_input's env table
+    assert SAIL.supported_action_spaces == (gym.spaces.Discrete, gym.spaces.Box)
+    for env_id in ("CartPole-v1", "Pendulum-v1"):
+        model = SAIL("MlpPolicy", env_id, **FAST)
+        assert isinstance(model.action_space, SAIL.supported_action_spaces)
 
 
 def test_demos_that_do_not_match_the_env(walk_demos):

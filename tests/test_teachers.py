@@ -36,14 +36,22 @@ N_EPISODES = 100
 N_ENVS = 10
 
 
-def test_bands_cover_the_paper_environments() -> None:
+PAPER_ENVS = ["CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander"]
+CONTINUOUS_ENVS = ["Pendulum-v1", "MountainCarContinuous-v0", "LunarLanderContinuous"]
+
+
+def test_bands_cover_the_paper_and_continuous_environments() -> None:
     assert TEACHER_BANDS == {
         "CartPole-v1": 500.0,
         "MountainCar-v0": -110.0,
         "Acrobot-v1": -85.0,
         "LunarLander": 230.0,
+        "Pendulum-v1": -160.0,
+        "MountainCarContinuous-v0": 90.0,
+        "LunarLanderContinuous": 230.0,
     }
-    assert set(TEACHER_CONFIGS) == set(TEACHER_BANDS)
+    assert set(PAPER_ENVS) <= set(TEACHER_CONFIGS) <= set(TEACHER_BANDS)
+    assert TEACHER_CONFIGS["Pendulum-v1"].algo == "SAC"
 
 
 def test_scripted_cartpole_scores_500_on_every_held_out_episode() -> None:
@@ -76,7 +84,7 @@ def test_scripted_teachers_available() -> None:
 
 def test_scripted_teacher_unknown_env_raises() -> None:
     with pytest.raises(ValueError, match="CartPole-v1"):
-        scripted_teacher("Pendulum-v1")
+        scripted_teacher("Hopper")
 
 
 def test_predict_shapes_follow_sb3() -> None:
@@ -141,8 +149,8 @@ def test_load_missing_trained_teacher_names_paths(
 ) -> None:
     monkeypatch.setenv(TEACHER_DIR_ENV_VAR, str(tmp_path))
     with pytest.raises(FileNotFoundError) as info:
-        load_teacher("Pendulum-v1", kind="trained")
-    assert str(tmp_path / "Pendulum-v1.zip") in str(info.value)
+        load_teacher("InvertedPendulum", kind="trained")  # no recipe, no zip
+    assert str(tmp_path / "InvertedPendulum.zip") in str(info.value)
     assert "benchmarks.train_teachers" in str(info.value)
 
     # Without the committed zips, even a teacher with a recipe is missing.
@@ -176,3 +184,168 @@ def test_committed_trained_teacher_in_band(name: str) -> None:
     model = load_sb3_teacher(path, name)
     result = evaluate(model, name, n_episodes=N_EPISODES, n_envs=N_ENVS)
     assert result.mean_return >= TEACHER_BANDS[name], result.mean_return
+
+
+# --------------------------------------------------------------------------------------------
+# Continuous (Box) actions
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", CONTINUOUS_ENVS)
+def test_continuous_scripted_teacher_reaches_band(name: str) -> None:
+    # Deterministic controllers: the 100 held-out episodes of results.json, ~1 s each env.
+    result = evaluate(scripted_teacher(name), name, n_episodes=N_EPISODES, n_envs=N_ENVS)
+    assert result.mean_return >= TEACHER_BANDS[name], result.mean_return
+
+
+@pytest.mark.parametrize("name", CONTINUOUS_ENVS)
+def test_continuous_scripted_actions_follow_sb3(name: str) -> None:
+    teacher = scripted_teacher(name)
+    env = make_env(name)
+    space = env.action_space
+    assert isinstance(space, gym.spaces.Box)
+    assert teacher.action_space == space
+    obs, _ = env.reset(seed=0)
+    observations = [obs]
+    for _ in range(30):
+        action, state = teacher.predict(obs)
+        assert state is None
+        assert action.shape == space.shape
+        assert action.dtype == np.float32
+        assert space.contains(action)
+        obs, *_ = env.step(action)
+        observations.append(obs)
+    batch = np.stack(observations)
+    actions, _ = teacher.predict(batch)
+    assert actions.shape == (len(batch), *space.shape)
+    assert actions.dtype == np.float32
+    assert all(space.contains(a) for a in actions)
+    # the batch gives the same actions as one observation at a time
+    np.testing.assert_array_equal(actions[3], teacher.predict(batch[3])[0])
+    env.close()
+
+
+def test_scripted_teacher_clips_box_actions() -> None:
+    def too_strong(obs: np.ndarray) -> np.ndarray:
+        return np.array([5.0])
+
+    teacher = ScriptedTeacher("Pendulum-v1", too_strong)
+    action, _ = teacher.predict(np.array([1.0, 0.0, 0.0], dtype=np.float32))
+    np.testing.assert_array_equal(action, np.array([2.0], dtype=np.float32))
+
+
+def test_continuous_names_resolve_on_this_stack() -> None:
+    from sail_sb3.common.compat import canonical_env_name, gymnasium_major
+
+    new = gymnasium_major() >= 1
+    lunar, mujoco = ("v3", "v5") if new else ("v2", "v4")
+    expected = {
+        "LunarLanderContinuous": f"LunarLanderContinuous-{lunar}",
+        "LunarLanderContinuous-v2": f"LunarLanderContinuous-{lunar}",
+        "LunarLanderContinuous-v3": f"LunarLanderContinuous-{lunar}",
+        "InvertedPendulum": f"InvertedPendulum-{mujoco}",
+        "Hopper-v4": f"Hopper-{mujoco}",
+        "HalfCheetah-v5": f"HalfCheetah-{mujoco}",
+        "Pendulum-v1": "Pendulum-v1",
+        "MountainCarContinuous-v0": "MountainCarContinuous-v0",
+    }
+    for env_id, resolved in expected.items():
+        assert resolve_env_id(env_id) == resolved, env_id
+        assert resolved in gym.envs.registry
+    assert canonical_env_name(f"LunarLanderContinuous-{lunar}") == "LunarLanderContinuous"
+    assert canonical_env_name(f"Hopper-{mujoco}") == "Hopper"
+    assert canonical_env_name("Pendulum-v1") == "Pendulum-v1"
+    assert canonical_env_name("MountainCarContinuous-v0") == "MountainCarContinuous-v0"
+    env = make_env("LunarLanderContinuous")
+    assert isinstance(env.action_space, gym.spaces.Box) and env.action_space.shape == (2,)
+    env.close()
+
+
+def test_continuous_lunar_lander_registered_when_only_a_kwarg(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # A gymnasium offering it only as ``gym.make("LunarLander-vN", continuous=True)``.
+    registered = resolve_env_id("LunarLanderContinuous")
+    monkeypatch.delitem(gym.envs.registry, registered)
+    assert resolve_env_id("LunarLanderContinuous") == registered
+    spec = gym.envs.registry[registered]
+    assert spec.kwargs["continuous"] is True
+    assert (
+        spec.max_episode_steps == gym.envs.registry[resolve_env_id("LunarLander")].max_episode_steps
+    )
+    env = make_env("LunarLanderContinuous")
+    assert isinstance(env.action_space, gym.spaces.Box)
+    env.close()
+
+
+def test_new_envs_have_teachers_through_load_teacher(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setenv(TEACHER_DIR_ENV_VAR, str(tmp_path))
+    for name in CONTINUOUS_ENVS:
+        assert name in available_scripted_teachers()
+        assert isinstance(load_teacher(name, kind="scripted"), ScriptedTeacher)
+    # no trained zip for these: "auto" is the scripted controller
+    monkeypatch.setattr("sail_sb3.teachers.committed_teacher_dir", lambda: None)
+    for name in CONTINUOUS_ENVS:
+        assert isinstance(load_teacher(name), ScriptedTeacher)
+
+
+def test_cli_teacher_runs_a_continuous_scripted_teacher(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from sail_sb3.cli import main
+
+    code = main(
+        ["teacher", "--env", "MountainCarContinuous-v0", "--kind", "scripted", "--episodes", "2"]
+    )
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "scripted (half force along the velocity" in out
+    assert "AER:" in out
+
+
+def test_sac_zip_loads_as_sac(tmp_path: Path) -> None:
+    from stable_baselines3 import SAC, TD3
+
+    from sail_sb3.teachers import teacher_algorithm, zip_algorithms
+
+    model = train_teacher("Pendulum-v1", total_timesteps=150, cache_dir=tmp_path)
+    assert isinstance(model, SAC)
+    path = tmp_path / "Pendulum-v1.zip"
+    assert zip_algorithms(path) == ["SAC"]
+    loaded = load_teacher("Pendulum-v1", kind="trained", cache_dir=tmp_path)
+    assert type(loaded) is SAC
+    obs, _ = make_env("Pendulum-v1").reset(seed=0)
+    action = loaded.predict(obs, deterministic=True)[0]
+    assert action.shape == (1,) and action.dtype == np.float32
+    np.testing.assert_allclose(action, model.predict(obs, deterministic=True)[0], rtol=1e-6)
+    assert type(load_sb3_teacher(path, "Pendulum-v1", algo="sac")) is SAC
+    with pytest.raises(ValueError, match="holds a SAC policy, not PPO"):
+        load_sb3_teacher(path, "Pendulum-v1", algo="PPO")
+
+    # A zip of another algorithm than the recipe's loads as what it is.
+    td3_path = tmp_path / "td3" / "Pendulum-v1.zip"
+    td3_path.parent.mkdir()
+    TD3("MlpPolicy", "Pendulum-v1", seed=0, policy_kwargs=dict(net_arch=[8])).save(td3_path)
+    assert teacher_algorithm(td3_path, "Pendulum-v1") == "TD3"
+    assert type(load_sb3_teacher(td3_path, "Pendulum-v1")) is TD3
+    # The zip's own policy class wins over a recipe of another algorithm (CartPole's PPO).
+    assert teacher_algorithm(path, "CartPole-v1") == "SAC"
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        load_sb3_teacher(path, "Pendulum-v1", algo="XYZ")
+
+
+@pytest.mark.parametrize(
+    ("name", "algo"),
+    [("CartPole-v1", "PPO"), ("Acrobot-v1", "DQN"), ("LunarLander", "DQN"), ("Pendulum-v1", "SAC")],
+)
+def test_committed_zips_load_with_their_algorithm(name: str, algo: str) -> None:
+    from sail_sb3.teachers import teacher_algorithm
+
+    directory = committed_teacher_dir()
+    path = None if directory is None else directory / f"{name}.zip"
+    if path is None or not path.is_file():
+        pytest.skip(f"no committed trained teacher {name}.zip under benchmarks/teachers/")
+    assert teacher_algorithm(path, name) == algo
+    assert type(load_sb3_teacher(path, name)).__name__ == algo

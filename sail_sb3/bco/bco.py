@@ -22,13 +22,14 @@ class BCO(LfOAlgorithm):
 
     Args:
         policy: policy class or name (``"MlpPolicy"``).
-        env: env id, gymnasium env or VecEnv (``Box`` observations, ``Discrete`` actions).
+        env: env id, gymnasium env or VecEnv (``Box`` observations, ``Discrete`` or bounded
+            ``Box`` actions).
         demonstrations: teacher demonstrations in any form
             :func:`sail_sb3.demos.load_demonstrations` accepts (actions never read).
         alpha: post-demonstration interaction ratio; ``0`` is plain BCO (one round, the
             budget beyond the random phase is not used).
-        sample_labels: sample labels from softmax(M) instead of BCO's argmax.
-        stochastic_rollouts: sample rollout actions instead of acting greedily.
+        sample_labels: label with draws from M's distribution instead of BCO's mode (argmax).
+        stochastic_rollouts: sample rollout actions instead of acting with pi's mode.
         **kwargs: the shared LfO arguments of :class:`sail_sb3.common.lfo.LfOAlgorithm`.
     """
 
@@ -55,7 +56,7 @@ class BCO(LfOAlgorithm):
             **kwargs,
         )
         if self.alpha > 0 and self.env is not None:
-            n_random = self.n_random_steps or self.n_actions * 5000
+            n_random = self._n_random()
             self.n_steps = max(1, math.ceil(self.alpha * n_random / self.env.num_envs))
 
     def _wants_rollouts(self) -> bool:

@@ -16,15 +16,23 @@ class TransitionBuffer:
     Args:
         capacity: maximum number of transitions kept.
         obs_shape: shape of one observation.
+        act_shape: shape of one action (``()`` for ``Discrete``).
+        act_dtype: dtype of the stored actions (the action space's).
     """
 
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...]) -> None:
+    def __init__(
+        self,
+        capacity: int,
+        obs_shape: tuple[int, ...],
+        act_shape: tuple[int, ...] = (),
+        act_dtype: np.dtype | type = np.int64,
+    ) -> None:
         if not isinstance(capacity, int) or capacity <= 0:
             raise ValueError(f"capacity must be a positive integer, got {capacity!r}")
         self.capacity = capacity
         self.obs = np.zeros((capacity, *obs_shape), dtype=np.float32)
         self.next_obs = np.zeros((capacity, *obs_shape), dtype=np.float32)
-        self.acts = np.zeros(capacity, dtype=np.int64)
+        self.acts = np.zeros((capacity, *act_shape), dtype=act_dtype)
         self._pos = 0
         self._size = 0
 
@@ -74,7 +82,7 @@ class StudentTrajectory:
 
     Attributes:
         obs: observations ``s_0 .. s_T``, shape (T+1, *obs_shape).
-        acts: actions taken, shape (T,).
+        acts: actions taken (env units), shape (T, *act_shape).
         episode_return: undiscounted return.
         terminated: the episode ended in a terminal state (``False``: truncated).
     """

@@ -4,10 +4,14 @@ One loop, with the SAIL paper's Algorithm 1 line numbers:
 
 * line 5: I^s <- transitions of a uniform-random policy;
 * line 7: fit the inverse dynamics model M on I^s;
-* line 8: label every teacher state pair with M (sampled from softmax(M), or argmax);
+* line 8: label every teacher state pair with M (a draw from M's distribution, or its mode);
 * line 9: behavioural cloning of pi on those labels (+ whatever loss a subclass adds);
 * lines 10-11: roll pi out, keep complete student trajectories;
 * line 12: append to I^s the student transitions a subclass selects (all, by default).
+
+Every action-space-specific step (uniform exploration, M's and pi's distributions, labels,
+rollout actions, G's action input) goes through one :class:`~sail_sb3.common.actions.ActionHead`
+built on SB3's distributions, so the loop has a single code path for ``Discrete`` and ``Box``.
 
 Subclasses add only what is their own through three hooks: :meth:`_policy_aux_loss` (extra
 terms of the policy update), :meth:`_after_rollouts` (e.g. a discriminator update) and
@@ -17,7 +21,6 @@ terms of the policy update), :meth:`_after_rollouts` (e.g. a discriminator updat
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import sys
 import time
@@ -34,59 +37,47 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import safe_mean
-from torch.nn import functional as F
 
+from sail_sb3.common.actions import (
+    SUPPORTED_ACTION_SPACES,
+    ActionHead,
+    check_action_space,
+    make_action_head,
+)
 from sail_sb3.common.buffers import StudentTrajectory, TrajectoryBuffer, TransitionBuffer
+from sail_sb3.common.checkpoints import (
+    BUFFERS_FILE,
+    CHECKPOINT_FORMAT,
+    check_checkpoint_format,
+    check_model_zip,
+    plain_objects,
+    read_buffers,
+    same_space,
+    saved_data,
+)
 from sail_sb3.common.networks import InverseDynamicsModel
-from sail_sb3.common.policies import LfOPolicy, space_from_dict, space_to_dict
+from sail_sb3.common.policies import LfOPolicy, space_to_dict
+from sail_sb3.common.validation import (
+    check_finite,
+    check_positive_int,
+    check_positive_number,
+    check_probability,
+)
 from sail_sb3.demos import StateDemonstrations, load_demonstrations
 from sail_sb3.version import __version__
 
+__all__ = [
+    "BUFFERS_FILE",
+    "CHECKPOINT_FORMAT",
+    "LfOAlgorithm",
+    "check_finite",
+    "check_positive_int",
+    "check_positive_number",
+    "check_probability",
+    "same_space",
+]
+
 SelfLfO = TypeVar("SelfLfO", bound="LfOAlgorithm")
-
-
-def check_positive_int(name: str, value: Any) -> int:
-    """Return ``value`` if it is a positive integer, else raise a ``ValueError`` naming it."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
-
-
-def check_probability(name: str, value: Any) -> float:
-    """Return ``value`` if it is a number in [0, 1], else raise a ``ValueError`` naming it."""
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float, np.floating))
-        or not (0.0 <= float(value) <= 1.0)
-    ):
-        raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
-    return float(value)
-
-
-def check_positive_number(name: str, value: Any, *, allow_zero: bool = False) -> float:
-    """Return ``value`` if it is a finite number > 0 (>= 0 with ``allow_zero``), else raise a
-    ``ValueError`` naming it."""
-    ok = (
-        not isinstance(value, bool)
-        and isinstance(value, (int, float, np.integer, np.floating))
-        and bool(np.isfinite(value))
-        and (value >= 0 if allow_zero else value > 0)
-    )
-    if not ok:
-        raise ValueError(
-            f"{name} must be a finite number {'>=' if allow_zero else '>'} 0, got {value!r}"
-        )
-    return float(value)
-
-
-def check_finite(model: str, iteration: int, **losses: th.Tensor | float) -> None:
-    """Stop training if a loss is NaN or inf, naming the model and the iteration."""
-    for name, value in losses.items():
-        if not np.isfinite(float(value)):
-            raise FloatingPointError(
-                f"{name} of model {model} is {float(value)} at iteration {iteration}; "
-                "training stopped before it corrupts the policy"
-            )
 
 
 class LfOAlgorithm(BaseAlgorithm):
@@ -95,22 +86,28 @@ class LfOAlgorithm(BaseAlgorithm):
     Args:
         policy: policy class or name (``"MlpPolicy"``).
         env: the environment: an env id, a gymnasium env or a VecEnv (``Box`` observations,
-            ``Discrete`` actions).
+            ``Discrete`` or bounded ``Box`` actions).
         demonstrations: the teacher's demonstrations in any form
             :func:`sail_sb3.demos.load_demonstrations` accepts. Teacher actions are never read.
             May be ``None`` for a model that only predicts; required by :meth:`learn`.
         learning_rate: learning rate of the policy (constant or SB3 schedule).
         idm_learning_rate: learning rate of the inverse dynamics model M.
         n_random_steps: environment steps of the uniform-random phase (Algorithm 1 line 5);
-            ``None`` gives the paper's ``|A| x 5000``.
+            ``None`` gives the paper's ``|A| x 5000`` (``|A|``: the number of actions of a
+            ``Discrete`` space, the number of dimensions of a ``Box``).
         n_steps: environment steps per sub-environment of each rollout phase.
         batch_size: minibatch size of the policy update.
         idm_batch_size: minibatch size of the inverse-model update.
         policy_gradient_steps: policy gradient steps per iteration.
         idm_gradient_steps: inverse-model gradient steps per iteration.
-        sample_labels: label teacher pairs by sampling from softmax(M) (``True``, the paper) or
-            by its argmax (``False``).
-        stochastic_rollouts: roll pi out by sampling its actions (``True``) or greedily.
+        sample_labels: label teacher pairs with a draw from M's distribution (``True``, the
+            paper's softmax sampling) or with its mode (``False``, argmax).
+        stochastic_rollouts: roll pi out by sampling its actions (``True``) or with its mode.
+        bc_loss: pi's behavioural-cloning loss: ``"nll"`` (negative log-likelihood of the
+            labels) or ``"mse"`` (``Box`` only: squared error of pi's mean; its standard
+            deviation is still fitted by likelihood, with the mean held fixed). ``None``: the
+            action head's default, ``"nll"`` for ``Discrete`` (the paper's cross-entropy),
+            ``"mse"`` for ``Box`` (measured: ``python -m benchmarks.bc_loss``).
         idm_buffer_size: capacity of I^s in transitions (oldest dropped).
         replay_buffer_size: capacity of the student replay buffer RB in transitions.
         idm_holdout: random transitions held out of M's training to measure its accuracy.
@@ -126,8 +123,9 @@ class LfOAlgorithm(BaseAlgorithm):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LfOPolicy}
+    supported_action_spaces: ClassVar[tuple[type[spaces.Space], ...]] = SUPPORTED_ACTION_SPACES
     policy: LfOPolicy
-    action_space: spaces.Discrete
+    action_space: spaces.Space
     observation_space: spaces.Box
 
     def __init__(
@@ -146,6 +144,7 @@ class LfOAlgorithm(BaseAlgorithm):
         idm_gradient_steps: int = 500,
         sample_labels: bool = True,
         stochastic_rollouts: bool = True,
+        bc_loss: str | None = None,
         idm_buffer_size: int = 1_000_000,
         replay_buffer_size: int = 100_000,
         idm_holdout: int = 1000,
@@ -174,7 +173,7 @@ class LfOAlgorithm(BaseAlgorithm):
             device=device,
             support_multi_env=True,
             seed=seed,
-            supported_action_spaces=None,
+            supported_action_spaces=self.supported_action_spaces,
         )
         if getattr(self, "observation_space", None) is not None:  # unset while load() rebuilds
             self._check_spaces(self.observation_space, self.action_space)
@@ -193,6 +192,9 @@ class LfOAlgorithm(BaseAlgorithm):
         self.idm_gradient_steps = check_positive_int("idm_gradient_steps", idm_gradient_steps)
         self.sample_labels = bool(sample_labels)
         self.stochastic_rollouts = bool(stochastic_rollouts)
+        if bc_loss not in (None, "nll", "mse"):
+            raise ValueError(f"bc_loss must be 'nll', 'mse' or None, got {bc_loss!r}")
+        self.bc_loss = bc_loss
         self.idm_buffer_size = check_positive_int("idm_buffer_size", idm_buffer_size)
         self.replay_buffer_size = check_positive_int("replay_buffer_size", replay_buffer_size)
         if not isinstance(idm_holdout, int) or idm_holdout < 0:
@@ -212,11 +214,7 @@ class LfOAlgorithm(BaseAlgorithm):
     # ------------------------------------------------------------------ set-up
     @staticmethod
     def _check_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> None:
-        if not isinstance(action_space, spaces.Discrete):
-            raise TypeError(
-                f"action space {action_space} is not supported: this algorithm needs a Discrete "
-                "action space"
-            )
+        check_action_space(action_space)
         if not isinstance(observation_space, spaces.Box):
             raise TypeError(
                 f"observation space {observation_space} is not supported: this algorithm needs "
@@ -229,9 +227,13 @@ class LfOAlgorithm(BaseAlgorithm):
         return int(np.prod(self.observation_space.shape))
 
     @property
-    def n_actions(self) -> int:
-        """Number of discrete actions."""
-        return int(self.action_space.n)
+    def action_head(self) -> ActionHead:
+        """pi's view of the action space (distribution, units, exploration)."""
+        return self.policy.action_head
+
+    def _n_random(self) -> int:
+        """Length of the random phase: ``n_random_steps`` or the paper's ``|A| x 5000``."""
+        return self.n_random_steps or self.action_head.size * 5000
 
     def _setup_model(self) -> None:
         self._setup_lr_schedule()
@@ -248,14 +250,23 @@ class LfOAlgorithm(BaseAlgorithm):
         self.policy = self.policy_class(  # type: ignore[assignment]
             self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs
         ).to(self.device)
+        self.bc_loss = self.action_head.check_bc_loss(self.bc_loss)
+        # M's own head: an unsquashed distribution over the same space.
+        self.idm_head = make_action_head(self.action_space)
         self.idm = InverseDynamicsModel(
-            self.obs_dim, self.n_actions, net_arch=self.idm_net_arch, input_mode=self.idm_input
+            self.obs_dim,
+            self.idm_head.param_dim,
+            net_arch=self.idm_net_arch,
+            input_mode=self.idm_input,
         ).to(self.device)
         self.idm_optimizer = th.optim.Adam(self.idm.parameters(), lr=self.idm_learning_rate)
-        self.idm_buffer = TransitionBuffer(self.idm_buffer_size, self.observation_space.shape)
+        act_shape, act_dtype = self.action_head.storage
+        self.idm_buffer = TransitionBuffer(
+            self.idm_buffer_size, self.observation_space.shape, act_shape, act_dtype
+        )
         self.replay_buffer = TrajectoryBuffer(self.replay_buffer_size)
         self._idm_holdout_data: tuple[th.Tensor, th.Tensor, th.Tensor] | None = None
-        self._open: list[tuple[list[np.ndarray], list[int], float]] = []
+        self._open: list[tuple[list[np.ndarray], list[np.ndarray], float]] = []
 
     def _excluded_save_params(self) -> list[str]:
         # Nothing numpy-pickled is saved, so a zip loads under numpy 1 and 2 alike.
@@ -268,6 +279,7 @@ class LfOAlgorithm(BaseAlgorithm):
             "_open",
             "_np_rng",
             "_th_gen",
+            "idm_head",
             "_teacher",
             "_last_obs",
             "_last_episode_starts",
@@ -295,7 +307,7 @@ class LfOAlgorithm(BaseAlgorithm):
         self.algorithm = type(self).__name__  # checked by load()
         self.checkpoint_format = CHECKPOINT_FORMAT  # checked by load()
         self.saved_with = {"sail_sb3": __version__}
-        # The spaces are also stored as plain values, see _plain_objects.
+        # The spaces are also stored as plain values, see checkpoints.plain_objects.
         self.spaces = {
             "observation_space": space_to_dict(self.observation_space),
             "action_space": space_to_dict(self.action_space),
@@ -379,9 +391,10 @@ class LfOAlgorithm(BaseAlgorithm):
 
     # ----------------------------------------------------------- algorithm hooks
     def _policy_aux_loss(
-        self, obs: th.Tensor, next_obs: th.Tensor, logits: th.Tensor
+        self, obs: th.Tensor, next_obs: th.Tensor, params: th.Tensor
     ) -> tuple[th.Tensor | None, dict[str, float]]:
-        """Hook: extra loss of the policy update on a teacher minibatch (none by default)."""
+        """Hook: extra loss of the policy update on a teacher minibatch (none by default);
+        ``params``: pi's action-distribution parameters on ``obs``."""
         return None, {}
 
     def _after_rollouts(self, trajectories: list[StudentTrajectory]) -> dict[str, float]:
@@ -410,7 +423,7 @@ class LfOAlgorithm(BaseAlgorithm):
         n_envs = self.env.num_envs
         collected: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         for _ in range(-(-n_steps // n_envs)):
-            acts = self._np_rng.integers(self.n_actions, size=n_envs)
+            acts = self.action_head.sample_uniform(self._np_rng, n_envs)
             new_obs, _, dones, infos = self.env.step(acts)
             self.num_timesteps += n_envs
             next_obs = self._true_next_obs(np.asarray(new_obs), dones, infos)
@@ -430,7 +443,7 @@ class LfOAlgorithm(BaseAlgorithm):
         if n_hold:
             self._idm_holdout_data = (
                 self._flat(obs[hold]),
-                th.as_tensor(acts[hold], device=self.device),
+                th.as_tensor(acts[hold], device=self.device),  # env units
                 self._flat(next_obs[hold]),
             )
         self.idm_buffer.add(obs[train], acts[train], next_obs[train])
@@ -454,8 +467,11 @@ class LfOAlgorithm(BaseAlgorithm):
         losses = []
         for _ in range(self.idm_gradient_steps):
             obs, acts, next_obs = self.idm_buffer.sample(self.idm_batch_size, self._np_rng)
-            logits = self.idm(self._flat(obs), self._flat(next_obs))
-            loss = F.cross_entropy(logits, th.as_tensor(acts, device=self.device))
+            params = self.idm(self._flat(obs), self._flat(next_obs))
+            # before SB3's distribution refuses NaN parameters with a vaguer error
+            check_finite("M", self._iteration, idm_output=params.detach().sum())
+            target = self.idm_head.to_internal(acts, self.device)
+            loss = -self.idm_head.log_prob(params, target).mean()
             self.idm_optimizer.zero_grad()
             loss.backward()
             self.idm_optimizer.step()
@@ -466,18 +482,24 @@ class LfOAlgorithm(BaseAlgorithm):
         if self._idm_holdout_data is not None:
             h_obs, h_acts, h_next = self._idm_holdout_data
             with th.no_grad():
-                pred = self.idm(h_obs, h_next).argmax(-1)
-            stats["idm_accuracy"] = float((pred == h_acts).float().mean())
+                pred = self.idm_head.mode(self.idm(h_obs, h_next))
+            name, value = self.idm_head.agreement(
+                pred, self.idm_head.to_internal(h_acts, self.device)
+            )
+            stats[f"idm_{name}"] = value
         return stats
 
     @th.no_grad()
     def _label_teacher(self) -> th.Tensor:
-        """Algorithm 1, line 8: predict the teacher's actions with M (sampled or argmax)."""
+        """Algorithm 1, line 8: predict the teacher's actions with M (a draw, or the mode).
+
+        Labels are internal actions (see :mod:`sail_sb3.common.actions`), inside the space.
+        """
         obs, next_obs = self._teacher
-        logits = self.idm(obs, next_obs)
+        params = self.idm(obs, next_obs)
         if self.sample_labels:
-            return th.multinomial(F.softmax(logits, -1), 1, generator=self._th_gen).squeeze(-1)
-        return logits.argmax(-1)
+            return self.idm_head.clip(self.idm_head.sample(params, self._th_gen))
+        return self.idm_head.mode(params)
 
     def _behavioural_cloning(self, labels: th.Tensor) -> dict[str, float]:
         """Algorithm 1, line 9: improve pi (and a subclass's generator) on the labels."""
@@ -490,10 +512,11 @@ class LfOAlgorithm(BaseAlgorithm):
             idx = th.as_tensor(
                 self._np_rng.integers(len(obs), size=self.batch_size), device=self.device
             )
-            logits = self.policy.logits(obs[idx])
-            loss = F.cross_entropy(logits, labels[idx])
+            params = self.policy.action_params(obs[idx])
+            check_finite("pi", self._iteration, policy_output=params.detach().sum())
+            loss = self._bc_loss(params, labels[idx])
             bc_losses.append(loss.item())
-            aux, stats = self._policy_aux_loss(obs[idx], next_obs[idx], logits)
+            aux, stats = self._policy_aux_loss(obs[idx], next_obs[idx], params)
             if aux is not None:
                 loss = loss + aux
             for key, value in stats.items():
@@ -508,19 +531,29 @@ class LfOAlgorithm(BaseAlgorithm):
         out.update({k: float(np.mean(v)) for k, v in aux_stats.items()})
         check_finite("pi", self._iteration, policy_loss=out["policy_loss"])
         with th.no_grad():
-            agree = self.policy.logits(obs).argmax(-1) == labels
-        out["policy_label_agreement"] = float(agree.float().mean())
+            name, value = self.action_head.agreement(
+                self.action_head.mode(self.policy.action_params(obs)), labels
+            )
+        out[f"policy_label_{'agreement' if name == 'accuracy' else name}"] = value
         return out
 
+    def _bc_loss(self, params: th.Tensor, labels: th.Tensor) -> th.Tensor:
+        """pi's BC loss on internal labels: NLL, or (Box) MSE of the mean + NLL of the std."""
+        head = self.action_head
+        if self.bc_loss == "nll":
+            return -head.log_prob(params, labels).mean()
+        held = head.hold_mean(params)
+        return head.mean_loss(params, labels) - head.log_prob(held, labels).mean()
+
     def _act(self, obs: np.ndarray) -> np.ndarray:
+        """Rollout actions of pi, in env units (sampled or the mode)."""
         with th.no_grad():
-            logits = self.policy.logits(self._flat(obs))
+            params = self.policy.action_params(self._flat(obs))
             if self.stochastic_rollouts:
-                probs = F.softmax(logits, -1)
-                acts = th.multinomial(probs, 1, generator=self._th_gen).squeeze(-1)
+                acts = self.action_head.sample(params, self._th_gen)
             else:
-                acts = logits.argmax(-1)
-        return acts.cpu().numpy()
+                acts = self.action_head.mode(params)
+            return self.action_head.to_env(acts).cpu().numpy()
 
     def _collect_rollouts(
         self, callback: BaseCallback, n_steps: int
@@ -539,13 +572,13 @@ class LfOAlgorithm(BaseAlgorithm):
             for i in range(self.env.num_envs):
                 obs_list, act_list, ret = self._open[i]
                 obs_list.append(next_obs[i])
-                act_list.append(int(acts[i]))
+                act_list.append(acts[i])
                 ret += float(rewards[i])
                 if dones[i]:
                     done_trajs.append(
                         StudentTrajectory(
                             obs=np.asarray(obs_list, dtype=np.float32),
-                            acts=np.asarray(act_list, dtype=np.int64),
+                            acts=self._stack_actions(act_list),
                             episode_return=ret,
                             terminated=not infos[i].get("TimeLimit.truncated", False),
                         )
@@ -560,6 +593,10 @@ class LfOAlgorithm(BaseAlgorithm):
                 return False, done_trajs
         callback.on_rollout_end()
         return True, done_trajs
+
+    def _stack_actions(self, actions: list[np.ndarray]) -> np.ndarray:
+        shape, dtype = self.action_head.storage
+        return np.asarray(actions, dtype=dtype).reshape(len(actions), *shape)
 
     def _append_to_idm_data(self, trajectories: list[StudentTrajectory]) -> int:
         """Algorithm 1, line 12: append the selected student transitions to I^s."""
@@ -614,7 +651,7 @@ class LfOAlgorithm(BaseAlgorithm):
         assert self.env is not None
         keep_going = True
         if len(self.idm_buffer) == 0:
-            n_random = self.n_random_steps or self.n_actions * 5000
+            n_random = self._n_random()
             remaining = total_timesteps - self.num_timesteps
             if remaining < n_random:
                 raise ValueError(
@@ -691,18 +728,18 @@ class LfOAlgorithm(BaseAlgorithm):
             demonstrations: demonstrations to continue training with.
             **kwargs: attributes to override on the loaded model.
         """
-        _check_model_zip(path)
-        data = _saved_data(path)
+        check_model_zip(path)
+        data = saved_data(path)
         saved_algo = data.get("algorithm")
         if saved_algo is not None and saved_algo != cls.__name__:
             raise ValueError(
                 f"{os.fspath(path)!r} holds a {saved_algo} model, not {cls.__name__}: load it "
                 f"with sail_sb3.{saved_algo.upper()}.load"
             )
-        _check_checkpoint_format(path, data)
+        check_checkpoint_format(path, data)
         if isinstance(env, str):  # like the constructor (SB3's load wants an env object)
             env = maybe_make_env(env, 0)
-        plain = _plain_objects(data)
+        plain = plain_objects(data)
         if env is not None and same_space(plain.get("observation_space"), env.observation_space):
             plain["observation_space"] = env.observation_space  # bounds spelled another way
         custom_objects = {**plain, **(custom_objects or {})}
@@ -715,134 +752,9 @@ class LfOAlgorithm(BaseAlgorithm):
             force_reset=force_reset,
             **kwargs,
         )
-        buffers = _read_buffers(path)
+        buffers = read_buffers(path)
         if buffers is not None:
             model._restore_buffers(buffers)
         if demonstrations is not None:
             model.set_demonstrations(demonstrations)
         return model
-
-
-#: Version of the checkpoint layout (the attributes and zip entries this package writes);
-#: raised when a change means older code cannot read newer checkpoints.
-CHECKPOINT_FORMAT = 1
-
-#: Name of the optional buffers file inside a saved zip (plain ``.npz``, no pickles).
-BUFFERS_FILE = "lfo_buffers.npz"
-
-
-def _zip_path(path: Any) -> Path | None:
-    if not isinstance(path, (str, os.PathLike)):
-        return None
-    p = Path(path)
-    if not p.is_file() and p.with_name(p.name + ".zip").is_file():
-        p = p.with_name(p.name + ".zip")
-    return p
-
-
-def _read_buffers(path: Any) -> dict[str, np.ndarray] | None:
-    p = _zip_path(path)
-    if p is None:
-        return None
-    with zipfile.ZipFile(p) as archive:
-        if BUFFERS_FILE not in archive.namelist():
-            return None
-        with archive.open(BUFFERS_FILE) as f, np.load(f, allow_pickle=False) as npz:
-            return {k: npz[k] for k in npz.files}
-
-
-def _check_model_zip(path: Any) -> None:
-    """Raise a clear error for a missing, truncated or non-model file before SB3 reads it."""
-    p = _zip_path(path)
-    if p is None:
-        return
-    if not p.is_file():
-        raise FileNotFoundError(f"no model file at {os.fspath(path)!r} (nor with .zip)")
-    try:
-        with zipfile.ZipFile(p) as archive:
-            bad = archive.testzip()
-            names = archive.namelist()
-    except (zipfile.BadZipFile, OSError, EOFError) as exc:
-        raise ValueError(
-            f"{os.fspath(p)!r} is not a model zip (truncated or corrupt: {exc})"
-        ) from exc
-    if bad is not None:
-        raise ValueError(f"{os.fspath(p)!r} is corrupt: entry {bad!r} fails its CRC check")
-    if "data" not in names:
-        raise ValueError(
-            f"{os.fspath(p)!r} is not a saved model: it has no 'data' entry (a truncated file, "
-            "or a zip that model.save() did not write)"
-        )
-
-
-def _check_checkpoint_format(path: Any, data: dict[str, Any]) -> None:
-    """Refuse, with an explanation, a checkpoint (``data``: its :func:`_saved_data`) written by a
-    newer ``sail_sb3`` layout.
-
-    Checkpoints written on another dependency stack (SB3 2.2 / numpy 1 vs SB3 2.9 / numpy 2)
-    load: the spaces are rebuilt from plain values and the tensors need no pickles.
-    """
-    saved = data.get("checkpoint_format", 1)
-    if isinstance(saved, int) and saved > CHECKPOINT_FORMAT:
-        by = (data.get("saved_with") or {}).get("sail_sb3", "a newer version")
-        raise ValueError(
-            f"{os.fspath(path)!r} was saved by sail_sb3 {by} with checkpoint format {saved}; "
-            f"this sail_sb3 {__version__} reads formats up to {CHECKPOINT_FORMAT}: upgrade "
-            "sail_sb3 to load it"
-        )
-
-
-def _saved_data(path: Any) -> dict[str, Any]:
-    """The JSON ``data`` entry of a saved zip, or ``{}`` (SB3's load reports bad files)."""
-    p = _zip_path(path)
-    if p is None:
-        return {}
-    try:
-        with zipfile.ZipFile(p) as archive:
-            data = json.loads(archive.read("data"))
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return {}
-    return data if isinstance(data, dict) else {}
-
-
-def _plain_objects(data: dict[str, Any]) -> dict[str, Any]:
-    """Spaces of a saved zip rebuilt from their plain copy, instead of unpickling them (pickles
-    of numpy arrays do not load across numpy 1 and 2); the schedule is rebuilt on load."""
-    plain = data.get("spaces")
-    if not isinstance(plain, dict):
-        return {}
-    return {
-        "observation_space": space_from_dict(plain["observation_space"]),
-        "action_space": space_from_dict(plain["action_space"]),
-        "lr_schedule": lambda _: 0.0,
-    }
-
-
-def same_space(saved: Any, current: Any) -> bool:
-    """Whether two Box spaces are the same space with "unbounded" spelled differently.
-
-    gymnasium 0.29 writes CartPole's unbounded velocities as ``float32`` max, gymnasium 1.x as
-    ``inf``: a checkpoint of one stack must still accept the other's env. Any other difference
-    (shape, dtype, finite bounds) is a different space and fails SB3's check as before.
-    """
-    if not (isinstance(saved, spaces.Box) and isinstance(current, spaces.Box)):
-        return False
-    if saved.shape != current.shape or saved.dtype != current.dtype:
-        return False
-    if not np.issubdtype(saved.dtype, np.floating):
-        return False
-    big = float(np.finfo(saved.dtype).max)  # type: ignore[arg-type]
-
-    def norm(x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=np.float64)
-        return np.where(np.abs(x) >= big, np.sign(x) * np.inf, x)
-
-    return bool(
-        np.array_equal(norm(saved.low), norm(current.low))
-        and np.array_equal(norm(saved.high), norm(current.high))
-    )
-
-
-def one_hot(actions: th.Tensor, n: int) -> th.Tensor:
-    """Float one-hot encoding of integer actions."""
-    return F.one_hot(actions.long(), n).float()

@@ -106,7 +106,10 @@ class Normalizer(nn.Module):
 
 
 class InverseDynamicsModel(nn.Module):
-    """M(s_t, s_t+1): logits over the discrete actions that caused the transition.
+    """M(s_t, s_t+1): parameters of the distribution of the action that caused the transition.
+
+    Its output is read by an :class:`~sail_sb3.common.actions.ActionHead` (logits for
+    ``Discrete``, mean and log-std for ``Box``).
 
     The input is ``[s_t, s_t+1 - s_t]``, each part standardised with statistics of the random
     interaction data (``input_mode="delta"``, the default), or ``[s_t, s_t+1]``
@@ -114,7 +117,7 @@ class InverseDynamicsModel(nn.Module):
 
     Args:
         obs_dim: flattened observation size.
-        n_actions: number of discrete actions.
+        out_dim: width of the distribution parameters (``ActionHead.param_dim``).
         net_arch: hidden layer widths (paper: two layers of 32).
         activation_fn: activation class.
         gated_residual: the paper's "self-attention" modules (see :class:`GatedResidualLinear`).
@@ -125,7 +128,7 @@ class InverseDynamicsModel(nn.Module):
     def __init__(
         self,
         obs_dim: int,
-        n_actions: int,
+        out_dim: int,
         *,
         net_arch: Sequence[int] = (32, 32),
         activation_fn: type[nn.Module] = nn.ReLU,
@@ -142,7 +145,7 @@ class InverseDynamicsModel(nn.Module):
         self.net = build_mlp(
             2 * obs_dim,
             net_arch,
-            n_actions,
+            out_dim,
             activation_fn=activation_fn,
             gated_residual=gated_residual,
             layer_norm=layer_norm,
@@ -165,14 +168,15 @@ class InverseDynamicsModel(nn.Module):
 class ForwardModel(nn.Module):
     """The generator G(s_t, a) -> s_t+1: a forward dynamics model.
 
-    ``a`` is a vector over the discrete actions (a one-hot action, or the policy's
-    straight-through action). G predicts the standardised state change; :meth:`loss` is the MSE
+    ``a`` is an action encoded by an :class:`~sail_sb3.common.actions.ActionHead` (a one-hot
+    or the policy's straight-through action for ``Discrete``; the action in ``[-1, 1]`` units
+    for ``Box``). G predicts the standardised state change; :meth:`loss` is the MSE
     in that standardised space (the paper writes its Eq. 2 as a cross-entropy, which is not
     defined for real-valued states; MSE is its natural regression counterpart).
 
     Args:
         obs_dim: flattened observation size.
-        n_actions: number of discrete actions.
+        action_dim: width of an encoded action (``ActionHead.encoding_dim``).
         net_arch: hidden layer widths; ``None`` gives the paper's two layers of
             ``2 * (obs_dim + 1)``.
         activation_fn: activation class.
@@ -181,7 +185,7 @@ class ForwardModel(nn.Module):
     def __init__(
         self,
         obs_dim: int,
-        n_actions: int,
+        action_dim: int,
         *,
         net_arch: Sequence[int] | None = None,
         activation_fn: type[nn.Module] = nn.ReLU,
@@ -191,7 +195,7 @@ class ForwardModel(nn.Module):
             net_arch = (2 * (obs_dim + 1),) * 2
         self.obs_norm = Normalizer(obs_dim)
         self.delta_norm = Normalizer(obs_dim)
-        self.net = build_mlp(obs_dim + n_actions, net_arch, obs_dim, activation_fn=activation_fn)
+        self.net = build_mlp(obs_dim + action_dim, net_arch, obs_dim, activation_fn=activation_fn)
 
     def fit_normalizers(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
         """Set input and output statistics from (random-policy) transitions."""

@@ -1,4 +1,4 @@
-"""The policy of the LfO family: an SB3 ``BasePolicy`` over discrete actions.
+"""The policy of the LfO family: an SB3 ``BasePolicy`` over ``Discrete`` or ``Box`` actions.
 
 It works wherever an SB3 policy does (``evaluate_policy``, imitation's ``rollout``,
 ``policy.save``/``load``). Its files hold only tensors and plain values, so they load with
@@ -15,11 +15,13 @@ from typing import Any, TypeVar
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.distributions import Distribution
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.utils import get_device
 from torch import nn
 
+from sail_sb3.common.actions import ActionHead, make_action_head
 from sail_sb3.common.networks import Normalizer, build_mlp
 
 SelfLfOPolicy = TypeVar("SelfLfOPolicy", bound="LfOPolicy")
@@ -64,14 +66,17 @@ def space_from_dict(d: dict[str, Any]) -> spaces.Space:
 
 
 class LfOPolicy(BasePolicy):
-    """pi(s_t): a categorical policy, MLP with the paper's gated residual blocks.
+    """pi(s_t): an MLP with the paper's gated residual blocks and an action head.
 
+    The network outputs the parameters of SB3's action distribution for the space
+    (:mod:`sail_sb3.common.actions`): logits of a categorical for ``Discrete``, mean and
+    log-std of a diagonal Gaussian (in ``[-1, 1]`` units) for a bounded ``Box``.
     Observations are flattened and standardised with statistics of the teacher's states
     (set once, saved with the policy).
 
     Args:
         observation_space: a ``Box`` observation space.
-        action_space: a ``Discrete`` action space.
+        action_space: a ``Discrete`` or bounded ``Box`` action space.
         lr_schedule: learning-rate schedule for the optimizer (SB3 convention).
         net_arch: hidden layer widths (paper: ``[32, 32]``).
         activation_fn: activation class (one of :data:`ACTIVATIONS`).
@@ -79,9 +84,12 @@ class LfOPolicy(BasePolicy):
             hidden layer.
         optimizer_class: optimizer class.
         optimizer_kwargs: extra optimizer arguments.
+        squash_output: ``Box`` only: a tanh-squashed Gaussian (SB3's
+            ``SquashedDiagGaussianDistribution``) instead of a Gaussian whose actions are
+            clipped to the bounds.
     """
 
-    action_space: spaces.Discrete
+    action_head: ActionHead
 
     def __init__(
         self,
@@ -93,6 +101,7 @@ class LfOPolicy(BasePolicy):
         gated_residual: bool = True,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
+        squash_output: bool = False,
     ) -> None:
         super().__init__(
             observation_space,
@@ -109,14 +118,14 @@ class LfOPolicy(BasePolicy):
         self.net_arch = [int(w) for w in net_arch]
         self.activation_fn = activation_fn
         self.gated_residual = gated_residual
-        if not isinstance(action_space, spaces.Discrete):
-            raise TypeError(f"LfOPolicy needs a Discrete action space, got {action_space}")
+        self.squash_output_actions = bool(squash_output)
+        self.action_head = make_action_head(action_space, squash=self.squash_output_actions)
         obs_dim = int(np.prod(observation_space.shape or ()))
         self.obs_norm = Normalizer(obs_dim)
         self.net = build_mlp(
             obs_dim,
             self.net_arch,
-            int(action_space.n),
+            self.action_head.param_dim,
             activation_fn=activation_fn,
             gated_residual=gated_residual,
         )
@@ -125,10 +134,21 @@ class LfOPolicy(BasePolicy):
             self.parameters(), lr=lr, **self.optimizer_kwargs
         )
 
-    def logits(self, obs: th.Tensor) -> th.Tensor:
-        """Unnormalised action log-probabilities for a batch of observations."""
+    def action_params(self, obs: th.Tensor) -> th.Tensor:
+        """Parameters of the action distribution for a batch of observations (logits for
+        ``Discrete``; mean and log-std for ``Box``)."""
         x = obs.float().reshape(len(obs), -1)
         return self.net(self.obs_norm(x))
+
+    def get_distribution(self, obs: th.Tensor) -> Distribution:
+        """SB3's action distribution pi(.|obs) (internal units, see
+        :mod:`sail_sb3.common.actions`)."""
+        return self.action_head.distribution(self.action_params(obs))
+
+    def evaluate_actions(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Log-likelihood of env-unit ``actions`` under pi, shape (N,)."""
+        internal = self.action_head.to_internal(actions, self.device)
+        return self.action_head.log_prob(self.action_params(obs), internal)
 
     def forward(self, obs: th.Tensor, deterministic: bool = False) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic)
@@ -136,10 +156,11 @@ class LfOPolicy(BasePolicy):
     def _predict(  # type: ignore[override]
         self, observation: th.Tensor, deterministic: bool = False
     ) -> th.Tensor:
-        logits = self.logits(observation)
+        params = self.action_params(observation)
         if deterministic:
-            return logits.argmax(dim=-1)
-        return th.distributions.Categorical(logits=logits).sample()
+            return self.action_head.to_env(self.action_head.mode(params))
+        # Draws from torch's global RNG, as SB3's own policies do in predict().
+        return self.action_head.to_env(self.action_head.distribution(params).sample())
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -147,6 +168,7 @@ class LfOPolicy(BasePolicy):
             net_arch=self.net_arch,
             activation_fn=self.activation_fn,
             gated_residual=self.gated_residual,
+            squash_output=self.squash_output_actions,
         )
         return data
 
@@ -158,6 +180,7 @@ class LfOPolicy(BasePolicy):
             "net_arch": list(self.net_arch),
             "activation_fn": self.activation_fn.__name__,
             "gated_residual": bool(self.gated_residual),
+            "squash_output": self.squash_output_actions,
         }
         th.save(
             {"state_dict": self.state_dict(), "data": data, "format": "sail_sb3.LfOPolicy"}, path
@@ -179,6 +202,7 @@ class LfOPolicy(BasePolicy):
             net_arch=d["net_arch"],
             activation_fn=ACTIVATIONS[d["activation_fn"]],
             gated_residual=d["gated_residual"],
+            squash_output=bool(d.get("squash_output", False)),
         )
         policy.load_state_dict(saved["state_dict"])
         return policy.to(device)

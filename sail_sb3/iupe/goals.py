@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numpy as np
+
 from sail_sb3.common.buffers import StudentTrajectory
 from sail_sb3.common.compat import canonical_env_name
 
@@ -35,12 +37,41 @@ def lunar_lander_goal(traj: StudentTrajectory) -> bool:
     return bool(traj.terminated and last[6] > 0.5 and last[7] > 0.5 and abs(last[0]) <= 0.2)
 
 
+def pendulum_goal(traj: StudentTrajectory, final_steps: int = 10, min_cos: float = 0.95) -> bool:
+    """Pendulum: the pole is upright at the end of the episode.
+
+    Pendulum episodes never terminate (they are truncated after 200 steps), so the goal is
+    the state they end in: ``cos(theta) > min_cos`` (within about 18 degrees of upright) on
+    each of the last ``final_steps`` observations. A pole swinging through the top passes that
+    cone in two or three steps; one balanced there stays.
+
+    Args:
+        traj: the episode.
+        final_steps: number of final observations that must be upright (all of them when the
+            episode is shorter).
+        min_cos: smallest ``cos(theta)`` counted as upright (observation index 0).
+    """
+    obs = np.asarray(traj.obs)
+    return bool(np.all(obs[-final_steps:, 0] > min_cos))
+
+
+def mountain_car_continuous_goal(traj: StudentTrajectory) -> bool:
+    """MountainCarContinuous: the car reached the flag (position >= 0.45)."""
+    return bool(traj.obs[-1][0] >= 0.45)
+
+
 GOALS: dict[str, GoalFn] = {
     "CartPole-v1": cartpole_goal,
     "MountainCar-v0": mountain_car_goal,
     "Acrobot-v1": acrobot_goal,
     "LunarLander": lunar_lander_goal,
+    "Pendulum-v1": pendulum_goal,
+    "MountainCarContinuous-v0": mountain_car_continuous_goal,
+    # Same landing as the discrete LunarLander: the observation is the same.
+    "LunarLanderContinuous": lunar_lander_goal,
 }
+"""Shipped goal-aware functions, keyed by canonical environment name
+(:func:`~sail_sb3.common.compat.canonical_env_name`)."""
 
 
 def goal_for(env_id: str) -> GoalFn:

@@ -22,12 +22,13 @@ class IUPE(LfOAlgorithm):
 
     Args:
         policy: policy class or name (``"MlpPolicy"``).
-        env: env id, gymnasium env or VecEnv (``Box`` observations, ``Discrete`` actions).
+        env: env id, gymnasium env or VecEnv (``Box`` observations, ``Discrete`` or bounded
+            ``Box`` actions).
         demonstrations: teacher demonstrations in any form
             :func:`sail_sb3.demos.load_demonstrations` accepts (actions never read).
         goal_fn: goal-aware function ``StudentTrajectory -> bool``; ``None`` takes the shipped
             one for the environment (:data:`sail_sb3.iupe.goals.GOALS`).
-        sample_labels: sample labels from softmax(M) (IUPE's exploration).
+        sample_labels: label with draws from M's distribution (IUPE's softmax exploration).
         stochastic_rollouts: sample rollout actions from pi (IUPE's exploration).
         **kwargs: the shared LfO arguments of :class:`sail_sb3.common.lfo.LfOAlgorithm`.
     """

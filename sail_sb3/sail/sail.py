@@ -16,9 +16,12 @@ Where this implementation departs from the paper's text (always with a switch):
   alone, so a G trained only on ``(s_t, pi(s_t)) -> s_t+1`` can ignore its action input and pass
   no useful gradient to pi; anchoring it on real actions makes it the forward dynamics model
   the paper describes.
-* pi's action reaches G as a straight-through one-hot (``generator_action="straight_through"``:
-  forward pass one-hot of pi's greedy action, backward pass through softmax(pi)), so G always
-  sees the kind of input it was fitted on; ``"soft"`` feeds softmax(pi) itself.
+* For ``Discrete`` actions pi's action reaches G as a straight-through one-hot
+  (``generator_action="straight_through"``: forward pass one-hot of pi's greedy action,
+  backward pass through softmax(pi)), so G always sees the kind of input it was fitted on;
+  ``"soft"`` feeds softmax(pi) itself. For ``Box`` actions G takes pi's action itself, in
+  ``[-1, 1]`` units: its mean (``"mean"``) or a reparameterised draw (``"sample"``), so the G
+  and adversarial gradients reach pi exactly.
 * The adversarial loss uses the non-saturating form ``-log D(G(...))`` of Eq. 1's
   ``log(1 - D(G(...)))`` (same fixed point, usable gradients early on).
 """
@@ -34,16 +37,15 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from torch.nn import functional as F
 
 from sail_sb3.common.buffers import StudentTrajectory
-from sail_sb3.common.lfo import (
-    LfOAlgorithm,
+from sail_sb3.common.lfo import LfOAlgorithm
+from sail_sb3.common.networks import ForwardModel, SequenceDiscriminator
+from sail_sb3.common.policies import LfOPolicy
+from sail_sb3.common.validation import (
     check_finite,
     check_positive_int,
     check_positive_number,
     check_probability,
-    one_hot,
 )
-from sail_sb3.common.networks import ForwardModel, SequenceDiscriminator
-from sail_sb3.common.policies import LfOPolicy
 
 SelfSAIL = TypeVar("SelfSAIL", bound="SAIL")
 
@@ -62,7 +64,8 @@ class SAIL(LfOAlgorithm):
 
     Args:
         policy: policy class or name (``"MlpPolicy"``).
-        env: env id, gymnasium env or VecEnv (``Box`` observations, ``Discrete`` actions).
+        env: env id, gymnasium env or VecEnv (``Box`` observations, ``Discrete`` or bounded
+            ``Box`` actions).
         demonstrations: teacher demonstrations in any form
             :func:`sail_sb3.demos.load_demonstrations` accepts (teacher actions are never read);
             ``None`` for a model that only predicts.
@@ -76,7 +79,9 @@ class SAIL(LfOAlgorithm):
         filter_threshold: D's teacher probability at or above which a window is appended.
         generator_coef: weight of G's loss in pi's update.
         adversarial_coef: weight of the adversarial loss in pi's update.
-        generator_action: how pi's action enters G: ``"straight_through"`` or ``"soft"``.
+        generator_action: how pi's action enters G: ``"straight_through"`` or ``"soft"`` for
+            ``Discrete`` actions, ``"mean"`` or ``"sample"`` for ``Box``; ``None``: the first
+            of these (``"straight_through"``, ``"mean"``).
         generator_on_interactions: also fit G on I^s with the actions actually taken.
         generator_net_arch: G's hidden widths (``None``: the paper's two of ``2(|s|+1)``).
         disc_hidden_size: D's LSTM width (paper: 32).
@@ -105,7 +110,7 @@ class SAIL(LfOAlgorithm):
         filter_threshold: float = 0.5,
         generator_coef: float = 1.0,
         adversarial_coef: float = 0.1,
-        generator_action: str = "straight_through",
+        generator_action: str | None = None,
         generator_on_interactions: bool = True,
         generator_net_arch: Sequence[int] | None = None,
         disc_hidden_size: int = 32,
@@ -117,10 +122,8 @@ class SAIL(LfOAlgorithm):
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
-        if generator_action not in ("straight_through", "soft"):
-            raise ValueError(
-                f"generator_action must be 'straight_through' or 'soft', got {generator_action!r}"
-            )
+        if generator_action is not None and not isinstance(generator_action, str):
+            raise ValueError(f"generator_action must be a string or None, got {generator_action!r}")
         self.generator_loss = bool(generator_loss)
         self.adversarial_loss = bool(adversarial_loss)
         self.discriminator_filter = bool(discriminator_filter)
@@ -157,9 +160,13 @@ class SAIL(LfOAlgorithm):
     # ------------------------------------------------------------------ set-up
     def _setup_model(self) -> None:
         super()._setup_model()
+        head = self.action_head
+        if self.generator_action is None:
+            self.generator_action = head.generator_modes[0]
+        head.check_generator_mode(self.generator_action)
         lr = self.lr_schedule(1.0)
         self.generator = ForwardModel(
-            self.obs_dim, self.n_actions, net_arch=self.generator_net_arch
+            self.obs_dim, head.encoding_dim, net_arch=self.generator_net_arch
         ).to(self.device)
         self.generator_optimizer = th.optim.Adam(self.generator.parameters(), lr=lr)
         self.discriminator = SequenceDiscriminator(
@@ -199,38 +206,36 @@ class SAIL(LfOAlgorithm):
         return [self.policy.optimizer, self.generator_optimizer]
 
     # ------------------------------------------------------------- generator G
-    def action_input(self, logits: th.Tensor) -> th.Tensor:
-        """pi's action as G's input: straight-through one-hot or soft probabilities."""
-        probs = F.softmax(logits, dim=-1)
-        if self.generator_action == "soft":
-            return probs
-        hard = one_hot(probs.argmax(-1), self.n_actions)
-        return hard + probs - probs.detach()
+    def action_input(self, params: th.Tensor) -> th.Tensor:
+        """pi's action as G's input (``generator_action``), differentiable in pi's
+        distribution parameters ``params``."""
+        assert self.generator_action is not None
+        return self.action_head.policy_encoding(params, self.generator_action, self._th_gen)
 
     def generator_policy_loss(
-        self, obs: th.Tensor, next_obs: th.Tensor, logits: th.Tensor | None = None
+        self, obs: th.Tensor, next_obs: th.Tensor, params: th.Tensor | None = None
     ) -> th.Tensor:
         """Eq. 2 on teacher pairs: MSE of G(s_t, pi(s_t)) against the teacher's s_t+1.
 
         The gradient reaches pi only when ``generator_loss`` is on.
         """
-        if logits is None:
-            logits = self.policy.logits(obs)
-        action = self.action_input(logits)
+        if params is None:
+            params = self.policy.action_params(obs)
+        action = self.action_input(params)
         if not self.generator_loss:
             action = action.detach()
         return self.generator.loss(obs, action, next_obs)
 
     def _policy_aux_loss(
-        self, obs: th.Tensor, next_obs: th.Tensor, logits: th.Tensor
+        self, obs: th.Tensor, next_obs: th.Tensor, params: th.Tensor
     ) -> tuple[th.Tensor | None, dict[str, float]]:
         # Algorithm 1 line 9: pi and G improve together; Eq. 2's loss flows into pi.
-        g_loss = self.generator_policy_loss(obs, next_obs, logits)
+        g_loss = self.generator_policy_loss(obs, next_obs, params)
         loss = self.generator_coef * g_loss
         stats = {"generator_loss": g_loss.item()}
         if self.generator_on_interactions:
             i_obs, i_acts, i_next = self.idm_buffer.sample(self.batch_size, self._np_rng)
-            act = one_hot(th.as_tensor(i_acts, device=self.device), self.n_actions)
+            act = self.action_head.encode(self.action_head.to_internal(i_acts, self.device))
             g_int = self.generator.loss(self._flat(i_obs), act, self._flat(i_next))
             loss = loss + g_int
             stats["generator_interaction_loss"] = g_int.item()
@@ -261,7 +266,7 @@ class SAIL(LfOAlgorithm):
         s = th.as_tensor(states, device=self.device)
         b, length, d = s.shape
         prev = s[:, :-1].reshape(-1, d)
-        pred = self.generator(prev, self.action_input(self.policy.logits(prev)))
+        pred = self.generator(prev, self.action_input(self.policy.action_params(prev)))
         recon = th.cat([s[:, :1], pred.reshape(b, length - 1, d)], dim=1)
         return recon, th.as_tensor(lengths)
 

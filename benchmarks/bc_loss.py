@@ -1,0 +1,164 @@
+"""Which behavioural-cloning loss for Box actions: Gaussian NLL or MSE on the mean?
+
+Two measurements on each continuous environment, with the scripted teacher (4 teacher
+trajectories, seeds 0..3) and held-out evaluation episodes (from ``EVAL_SEED``):
+
+1. **labelled**: pi (``LfOPolicy``, the default 2 x 32 network) cloned on the teacher's *true*
+   actions, 3000 minibatches of 128, with each loss: isolates the loss from the inverse model;
+2. **sail**: SAIL with ``bc_loss="nll"`` and ``bc_loss="mse"`` through the benchmark harness
+   (``--timesteps`` env steps, the defaults otherwise).
+
+    python -m benchmarks.bc_loss --envs Pendulum-v1 --seeds 3 --timesteps 50000 --workers 2
+
+Records go to ``benchmarks/results/bc_loss.jsonl`` (resumable); the summary to
+``benchmarks/results/bc_loss.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
+from sail_sb3.common.compat import versions
+
+ENVS = ("Pendulum-v1", "MountainCarContinuous-v0")
+LOSSES = ("nll", "mse")
+
+
+def clone_on_true_actions(env_id: str, loss: str, seed: int, n_demos: int, episodes: int) -> dict:
+    """P of pi cloned on the teacher's true actions with ``loss``."""
+    import gymnasium as gym
+    import torch as th
+
+    from sail_sb3.common.compat import resolve_env_id
+    from sail_sb3.common.policies import LfOPolicy
+    from sail_sb3.demos import collect_trajectories
+    from sail_sb3.evaluation import evaluate_performance
+    from sail_sb3.teachers import load_teacher
+
+    th.set_num_threads(1)
+    th.manual_seed(seed)
+    teacher = load_teacher(env_id, kind="scripted")
+    trajs = collect_trajectories(teacher, env_id, n_demos, seed=0)
+    obs = th.as_tensor(np.concatenate([t.obs[:-1] for t in trajs]), dtype=th.float32)
+    env = gym.make(resolve_env_id(env_id))
+    pi = LfOPolicy(env.observation_space, env.action_space)
+    pi.obs_norm.fit(obs)
+    head = pi.action_head
+    acts = head.to_internal(np.concatenate([t.acts for t in trajs]), pi.device)
+    gen = th.Generator().manual_seed(seed)
+    start = time.perf_counter()
+    for _ in range(3000):
+        idx = th.randint(len(obs), (128,), generator=gen)
+        params = pi.action_params(obs[idx])
+        if loss == "nll":
+            value = -head.log_prob(params, acts[idx]).mean()
+        else:
+            value = head.mean_loss(params, acts[idx])
+        pi.optimizer.zero_grad()
+        value.backward()
+        pi.optimizer.step()
+    wall = time.perf_counter() - start
+    res = evaluate_performance(pi, env_id, teacher=teacher, n_episodes=episodes)
+    return {
+        "key": f"labelled|{loss}|{env_id}|{n_demos}|{seed}",
+        "part": "labelled",
+        "variant": loss,
+        "env": env_id,
+        "seed": seed,
+        "n_demos": n_demos,
+        "p": res.performance,
+        "aer": res.model.mean_return,
+        "teacher_return": res.teacher.mean_return,
+        "random_return": res.random.mean_return,
+        "train_wall_s": round(wall, 2),
+        "versions": versions(),
+    }
+
+
+def _table(records: list[dict]) -> list[str]:
+    rows = [
+        "| part | bc_loss | env | runs | P mean | P std | P min |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    groups: dict[tuple[str, str, str], list[float]] = {}
+    for r in records:
+        part = r.get("part", "sail")
+        groups.setdefault((part, r["variant"], r["env"]), []).append(r["p"])
+    for (part, variant, env), ps in sorted(groups.items()):
+        rows.append(
+            f"| {part} | {variant} | {env} | {len(ps)} | {np.mean(ps):.3f} | {np.std(ps):.3f} "
+            f"| {np.min(ps):.3f} |"
+        )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--envs", default=",".join(ENVS), help="comma-separated env ids")
+    parser.add_argument("--seeds", type=int, default=3, help="seeds 0..n-1")
+    parser.add_argument("--demos", type=int, default=4, help="teacher trajectories")
+    parser.add_argument("--timesteps", type=int, default=50_000, help="SAIL env steps")
+    parser.add_argument("--episodes", type=int, default=100, help="held-out episodes")
+    parser.add_argument("--workers", type=int, default=1, help="parallel SAIL cells")
+    parser.add_argument("--skip-sail", action="store_true", help="only the labelled part")
+    parser.add_argument("--out", type=Path, default=RESULTS_DIR / "bc_loss.jsonl")
+    args = parser.parse_args(argv)
+    envs = [e for e in args.envs.split(",") if e]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
+    for env in envs:
+        for loss in LOSSES:
+            for seed in range(args.seeds):
+                key = f"labelled|{loss}|{env}|{args.demos}|{seed}"
+                if key in done:
+                    continue
+                record = clone_on_true_actions(env, loss, seed, args.demos, args.episodes)
+                with args.out.open("a") as f:
+                    f.write(json.dumps(record) + "\n")
+                print(key, f"P={record['p']:.3f}", flush=True)
+    if not args.skip_sail:
+        cells = [
+            Cell(
+                algo="sail",
+                env=env,
+                seed=seed,
+                n_demos=args.demos,
+                timesteps=args.timesteps,
+                teacher="scripted",
+                variant=loss,
+                kwargs=(("bc_loss", loss),),
+                eval_episodes=args.episodes,
+            )
+            for env in envs
+            for loss in LOSSES
+            for seed in range(args.seeds)
+        ]
+        run_cells(cells, args.out, workers=args.workers)
+    records = load_records(args.out)
+    command = shlex.join(sys.argv[1:] if argv is None else argv)
+    lines = [
+        *_table(records),
+        "",
+        f"Written by `python -m benchmarks.bc_loss {command}`; labelled = pi cloned on the "
+        "teacher's true actions (no inverse model), sail = SAIL with that `bc_loss` "
+        f"({args.timesteps} env steps). {args.demos} teacher trajectories, {args.episodes} "
+        "held-out evaluation episodes per run; every record is in `bc_loss.jsonl`.",
+        "",
+        f"Versions: {json.dumps(versions())}",
+    ]
+    (args.out.with_suffix(".md")).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

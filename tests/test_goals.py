@@ -1,0 +1,74 @@
+"""IUPE's goal-aware functions of the continuous environments, on real episodes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sail_sb3.common.buffers import StudentTrajectory
+from sail_sb3.common.compat import make_env, resolve_env_id
+from sail_sb3.evaluation import EVAL_SEED, RandomPolicy
+from sail_sb3.iupe.goals import (
+    GOALS,
+    goal_for,
+    lunar_lander_goal,
+    mountain_car_continuous_goal,
+    pendulum_goal,
+)
+from sail_sb3.teachers import scripted_teacher
+
+CONTINUOUS_ENVS = ["Pendulum-v1", "MountainCarContinuous-v0", "LunarLanderContinuous"]
+
+
+def _episode(policy, env_id: str, seed: int) -> StudentTrajectory:
+    env = make_env(env_id)
+    obs, _ = env.reset(seed=seed)
+    observations, actions, ret = [obs], [], 0.0
+    while True:
+        action, _ = policy.predict(obs[None])
+        obs, reward, terminated, truncated, _ = env.step(action[0])
+        observations.append(obs)
+        actions.append(action[0])
+        ret += float(reward)
+        if terminated or truncated:
+            break
+    env.close()
+    return StudentTrajectory(np.stack(observations), np.stack(actions), ret, bool(terminated))
+
+
+def test_goals_are_keyed_by_canonical_name() -> None:
+    assert GOALS["Pendulum-v1"] is pendulum_goal
+    assert GOALS["MountainCarContinuous-v0"] is mountain_car_continuous_goal
+    assert GOALS["LunarLanderContinuous"] is lunar_lander_goal
+    assert goal_for(resolve_env_id("LunarLanderContinuous")) is lunar_lander_goal
+    assert goal_for("LunarLanderContinuous") is lunar_lander_goal
+
+
+@pytest.mark.parametrize("name", CONTINUOUS_ENVS)
+def test_teacher_episodes_reach_the_goal_random_ones_do_not(name: str) -> None:
+    teacher = scripted_teacher(name)
+    goal = goal_for(name)
+    for seed in range(EVAL_SEED, EVAL_SEED + 3):
+        assert goal(_episode(teacher, name, seed)), seed
+    random = RandomPolicy(make_env(name).action_space, seed=0)
+    assert not goal(_episode(random, name, EVAL_SEED))
+
+
+def test_pendulum_goal_needs_the_final_steps_upright() -> None:
+    def traj(cos: list[float]) -> StudentTrajectory:
+        obs = np.array([[c, np.sqrt(1 - c * c), 0.0] for c in cos])
+        return StudentTrajectory(obs, np.zeros((len(obs) - 1, 1)), 0.0, False)
+
+    assert pendulum_goal(traj([-1.0] * 50 + [0.99] * 10))
+    assert not pendulum_goal(traj([-1.0] * 50 + [0.99] * 9 + [0.5]))  # swinging past
+    assert not pendulum_goal(traj([0.99] * 50 + [0.8] * 10))
+    assert pendulum_goal(traj([0.99] * 3))  # shorter than final_steps: all of it
+
+
+def test_mountain_car_continuous_goal_is_the_flag() -> None:
+    def traj(position: float) -> StudentTrajectory:
+        obs = np.array([[-0.5, 0.0], [position, 0.01]])
+        return StudentTrajectory(obs, np.zeros((1, 1)), 0.0, position >= 0.45)
+
+    assert mountain_car_continuous_goal(traj(0.45))
+    assert not mountain_car_continuous_goal(traj(0.44))
