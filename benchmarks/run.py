@@ -30,6 +30,13 @@ Profiles:
   trajectories for every algorithm, Table II for SAIL at 1, 25, 50, 75, 100; SAIL/IUPE get
   30k env steps (60k on LunarLander), GAIL/GAIfO the same (equal-budget) and 80k (120k)
   (own-budget).
+* ``continuous``: Box actions (issue "Continuous actions"): Pendulum-v1,
+  MountainCarContinuous-v0 and LunarLanderContinuous, 5 seeds, 100 held-out episodes; 4 teacher
+  trajectories for every algorithm and 25 more for SAIL and BC; SAIL/IUPE 100k env steps,
+  GAIL/GAIfO the same (equal-budget) and 5x that (``5x-budget``: still far below imitation's
+  own 1-10 M steps, so never called their own), with rl-zoo3's Pendulum PPO settings as their
+  generator. About 6.8 hours on 2 workers (``CONTINUOUS_ESTIMATE``): run subsets with
+  ``--algos``/``--seeds``; the file resumes.
 """
 
 from __future__ import annotations
@@ -49,7 +56,20 @@ from sail_sb3.teachers import auto_teacher_kind
 ALGOS = ("sail", "iupe", "bco", "gaifo", "bc", "gail")
 NEEDS_IMITATION = ("gaifo", "bc", "gail")
 ENVS = ("CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander")
-N_ACTIONS = {"CartPole-v1": 2, "MountainCar-v0": 3, "Acrobot-v1": 3, "LunarLander": 4}
+#: Continuous-control environments of the ``continuous`` profile (Box2D and classic control;
+#: MuJoCo's InvertedPendulum, Hopper and HalfCheetah need the ``mujoco`` extra).
+CONTINUOUS_ENVS = ("Pendulum-v1", "MountainCarContinuous-v0", "LunarLanderContinuous")
+#: ``|A|`` of BCO's random phase ``|A| x bco_random_per_action``: the number of actions of a
+#: Discrete space, the number of dimensions of a Box (as ``LfOAlgorithm``'s default).
+N_ACTIONS = {
+    "CartPole-v1": 2,
+    "MountainCar-v0": 3,
+    "Acrobot-v1": 3,
+    "LunarLander": 4,
+    "Pendulum-v1": 1,
+    "MountainCarContinuous-v0": 1,
+    "LunarLanderContinuous": 2,
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,6 +86,8 @@ class Profile:
         kwargs: constructor arguments per algorithm.
         eval_episodes: held-out evaluation episodes per record (and for the references).
         curve_freq, curve_episodes: learning-curve evaluation every this many env steps.
+        demos_by_algo: trajectory counts of algorithms that use neither ``demos`` nor
+            ``baseline_demos``.
     """
 
     envs: tuple[str, ...]
@@ -80,7 +102,32 @@ class Profile:
     eval_episodes: int
     curve_freq: int
     curve_episodes: int
+    demos_by_algo: dict[str, tuple[int, ...]] = dataclasses.field(default_factory=dict)
+    adversarial_label: str = "own-budget"
 
+    def demo_counts(self, algo: str) -> tuple[int, ...]:
+        """Teacher-trajectory counts of ``algo`` in this profile."""
+        if algo in self.demos_by_algo:
+            return self.demos_by_algo[algo]
+        return self.demos if algo == "sail" else self.baseline_demos
+
+
+#: rl-zoo3's PPO settings for Pendulum-v1 (hyperparams/ppo.yml), the continuous profile's
+#: GAIL/GAIfO generator: the CartPole settings that GAIfO defaults to do not suit torque control.
+ZOO_PPO_PENDULUM: dict[str, Any] = {
+    "n_envs": 4,
+    "gen_kwargs": {
+        "n_steps": 1024,
+        "gae_lambda": 0.95,
+        "gamma": 0.9,
+        "n_epochs": 10,
+        "ent_coef": 0.0,
+        "learning_rate": 1e-3,
+        "clip_range": 0.2,
+        "use_sde": True,
+        "sde_sample_freq": 4,
+    },
+}
 
 _SMOKE_LFO = dict(n_random_steps=1000, n_steps=500, policy_gradient_steps=20, idm_gradient_steps=20)
 
@@ -146,6 +193,34 @@ PROFILES: dict[str, Profile] = {
 #: while other jobs shared the cores), see benchmarks/README.md.
 PAPER_ESTIMATE = "144 cells, about 95 minutes with --workers 2 (measured: ~99)"
 
+PROFILES["continuous"] = Profile(
+    envs=CONTINUOUS_ENVS,
+    algos=ALGOS,
+    seeds=5,
+    demos=(4, 25),
+    baseline_demos=(4,),
+    demos_by_algo={"bc": (4, 25)},
+    lfo_budget={env: 100_000 for env in CONTINUOUS_ENVS},
+    # 5x SAIL's budget; still short of imitation's own 1-10 M steps: labelled "5x-budget",
+    # never "own budget".
+    adversarial_budget={env: 500_000 for env in CONTINUOUS_ENVS},
+    adversarial_label="5x-budget",
+    bco_random_per_action=5000,
+    kwargs={"bc": {"n_batches": 3000}, "gaifo": ZOO_PPO_PENDULUM, "gail": ZOO_PPO_PENDULUM},
+    eval_episodes=100,
+    curve_freq=10_000,
+    curve_episodes=10,
+)
+
+#: How long the continuous profile takes, estimated from single runs on this project's 2-core
+#: machine: SAIL / IUPE at 100k env steps ~300 s of training per cell plus ~60 s of curve and
+#: final evaluation (Pendulum's episodes are always 200 steps); BCO and BC under 60 s; PPO as
+#: GAIL/GAIfO generator ~1.5 ms per env step, i.e. ~150 s at the equal budget and ~750 s at 5x,
+#: plus ~60 s of evaluation. 3 envs x 5 seeds: SAIL 30 cells ~10,800 s, IUPE 15 ~5,400 s,
+#: BCO + BC 45 ~2,000 s, GAIL and GAIfO 60 cells ~30,600 s: about 49,000 core-seconds, ~6.8
+#: hours on 2 workers.
+CONTINUOUS_ESTIMATE = "150 cells, about 6.8 hours with --workers 2"
+
 
 def _csv(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
@@ -190,7 +265,7 @@ def build_cells(
         for env in envs:
             name = canonical_env_name(env)
             lfo = profile.lfo_budget[name]
-            counts = demos or list(profile.demos if algo == "sail" else profile.baseline_demos)
+            counts = demos or list(profile.demo_counts(algo))
             for n in counts:
                 for seed in range(seeds):
                     if algo in ("sail", "iupe"):
@@ -203,7 +278,7 @@ def build_cells(
                         own = profile.adversarial_budget[name]
                         add(algo, env, seed, n, lfo, "equal-budget")
                         if own != lfo:
-                            add(algo, env, seed, n, own, "own-budget")
+                            add(algo, env, seed, n, own, profile.adversarial_label)
     return cells
 
 
@@ -271,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     cells = [_bco_kwargs(c) for c in cells]
     out = args.out or RESULTS_DIR / (
-        "grid.jsonl" if args.profile == "paper" else "grid-smoke.jsonl"
+        "grid.jsonl" if args.profile == "paper" else f"grid-{args.profile}.jsonl"
     )
     if args.dry_run:
         for c in cells:

@@ -35,6 +35,7 @@ import numpy as np
 
 import sail_sb3
 from sail_sb3.common.compat import canonical_env_name, make_env, resolve_env_id
+from sail_sb3.common.zoo import PPO_CARTPOLE, LinearSchedule
 
 __all__ = [
     "SB3_ALGOS",
@@ -418,34 +419,6 @@ def scripted_teacher(env_id: str) -> ScriptedTeacher:
 # --------------------------------------------------------------------------------------------
 
 
-class LinearSchedule:
-    """A picklable linear schedule ``progress_remaining -> start * progress_remaining``.
-
-    rl-zoo3's ``lin_<value>`` schedules; works as ``learning_rate`` / ``clip_range`` on every
-    supported SB3 version (SB3 calls it with the remaining progress, from 1 down to 0).
-
-    Args:
-        start: value at the beginning of training.
-    """
-
-    def __init__(self, start: float) -> None:
-        self.start = float(start)
-
-    def __call__(self, progress_remaining: float) -> float:
-        """Value of the schedule.
-
-        Args:
-            progress_remaining: remaining fraction of training, 1 at the start, 0 at the end.
-
-        Returns:
-            ``start * progress_remaining``.
-        """
-        return self.start * float(progress_remaining)
-
-    def __repr__(self) -> str:
-        return f"LinearSchedule({self.start})"
-
-
 def _constant(value: float) -> Callable[[float], float]:
     """A constant schedule (used when loading: the saved schedules are never unpickled)."""
 
@@ -493,19 +466,10 @@ _DQN_ACROBOT: dict[str, Any] = dict(
 TEACHER_CONFIGS: dict[str, TeacherConfig] = {
     "CartPole-v1": TeacherConfig(
         algo="PPO",
-        n_timesteps=100_000,
-        n_envs=8,
-        hyperparams=dict(
-            n_steps=32,
-            batch_size=256,
-            gae_lambda=0.8,
-            gamma=0.98,
-            n_epochs=20,
-            ent_coef=0.0,
-            learning_rate=LinearSchedule(1e-3),
-            clip_range=LinearSchedule(0.2),
-        ),
-        source="rl-zoo3 hyperparams/ppo.yml (CartPole-v1)",
+        n_timesteps=PPO_CARTPOLE.n_timesteps,
+        n_envs=PPO_CARTPOLE.n_envs,
+        hyperparams=dict(PPO_CARTPOLE.hyperparams),
+        source=PPO_CARTPOLE.source,
     ),
     "MountainCar-v0": TeacherConfig(
         algo="DQN",

@@ -21,22 +21,30 @@ from sail_sb3.demos import collect_trajectories
 from sail_sb3.teachers import scripted_teacher
 
 DATA = Path(__file__).resolve().parent / "data"
-CASES = [(cls, stack) for cls in (SAIL, BCO) for stack in ("compat", "latest")]
+#: (algorithm, env id, file name part of the env): Discrete and Box actions.
+MODELS = [(SAIL, "CartPole-v1", "cartpole"), (BCO, "CartPole-v1", "cartpole")]
+MODELS.append((SAIL, "Pendulum-v1", "pendulum"))
+CASES = [(*m, stack) for m in MODELS for stack in ("compat", "latest")]
 
 
-@pytest.mark.parametrize(("cls", "stack"), CASES, ids=[f"{c.__name__}-{s}" for c, s in CASES])
-def test_checkpoint_of_either_stack_loads_and_continues(cls, stack):
-    stem = f"{cls.__name__.lower()}-cartpole-{stack}"
+@pytest.mark.parametrize(
+    ("cls", "env_id", "name", "stack"),
+    CASES,
+    ids=[f"{c.__name__}-{n}-{s}" for c, _, n, s in CASES],
+)
+def test_checkpoint_of_either_stack_loads_and_continues(cls, env_id, name, stack):
+    stem = f"{cls.__name__.lower()}-{name}-{stack}"
     expected = json.loads((DATA / f"{stem}.json").read_text())
     saved_numpy = expected["versions"]["numpy"]
     assert saved_numpy.startswith(
         "1." if stack == "compat" else "2."
     )  # the fixture is what it says
 
-    demos = collect_trajectories(scripted_teacher("CartPole-v1"), "CartPole-v1", 2, seed=0)
-    model = cls.load(DATA / f"{stem}.zip", env="CartPole-v1", demonstrations=demos)
+    demos = collect_trajectories(scripted_teacher(env_id), env_id, 2, seed=0)
+    model = cls.load(DATA / f"{stem}.zip", env=env_id, demonstrations=demos)
     actions, _ = model.predict(np.asarray(expected["observations"], np.float32), deterministic=True)
-    np.testing.assert_array_equal(actions, expected["actions"])
+    np.testing.assert_allclose(actions, expected["actions"], rtol=0, atol=1e-6)
+    assert actions.dtype == model.action_space.dtype
     assert model.num_timesteps == expected["num_timesteps"]
     assert len(model.idm_buffer) == expected["idm_buffer"]
     assert model.replay_buffer.n_transitions == expected["replay_buffer"]

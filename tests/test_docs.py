@@ -42,6 +42,7 @@ CHROMIUM = Path("/usr/bin/chromium")
 #: Examples that import ``imitation`` (installed on the compat stack only).
 NEEDS_IMITATION = {
     "algo_gaifo",
+    "continuous_imitation",
     "demos_imitation",
     "gaifo_imitation",
     "imitation_bc",

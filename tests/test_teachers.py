@@ -281,11 +281,17 @@ def test_continuous_lunar_lander_registered_when_only_a_kwarg(
 def test_new_envs_have_teachers_through_load_teacher(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
+    from stable_baselines3 import SAC
+
     monkeypatch.setenv(TEACHER_DIR_ENV_VAR, str(tmp_path))
     for name in CONTINUOUS_ENVS:
         assert name in available_scripted_teachers()
         assert isinstance(load_teacher(name, kind="scripted"), ScriptedTeacher)
-    # no trained zip for these: "auto" is the scripted controller
+    # "auto": the committed SAC zips where the checkout has them, else the controller
+    directory = committed_teacher_dir()
+    for name in CONTINUOUS_ENVS:
+        committed = directory is not None and (directory / f"{name}.zip").is_file()
+        assert isinstance(load_teacher(name), SAC if committed else ScriptedTeacher)
     monkeypatch.setattr("sail_sb3.teachers.committed_teacher_dir", lambda: None)
     for name in CONTINUOUS_ENVS:
         assert isinstance(load_teacher(name), ScriptedTeacher)
@@ -338,7 +344,13 @@ def test_sac_zip_loads_as_sac(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     ("name", "algo"),
-    [("CartPole-v1", "PPO"), ("Acrobot-v1", "DQN"), ("LunarLander", "DQN"), ("Pendulum-v1", "SAC")],
+    [
+        ("CartPole-v1", "PPO"),
+        ("Acrobot-v1", "DQN"),
+        ("LunarLander", "DQN"),
+        ("Pendulum-v1", "SAC"),
+        ("MountainCarContinuous-v0", "SAC"),
+    ],
 )
 def test_committed_zips_load_with_their_algorithm(name: str, algo: str) -> None:
     from sail_sb3.teachers import teacher_algorithm

@@ -29,8 +29,8 @@ from typing import Any, TypeVar
 import numpy as np
 
 from sail_sb3.common.compat import imitation_available, resolve_env_id
+from sail_sb3.common.zoo import PPO_CARTPOLE
 from sail_sb3.demos import StateDemonstrations, load_demonstrations
-from sail_sb3.teachers import TEACHER_CONFIGS
 
 __all__ = ["GAIFO", "GAIfO", "load_generator", "placeholder_transitions"]
 
@@ -46,10 +46,10 @@ _META_NAME = "sail_sb3_gaifo.json"
 
 #: rl-zoo3's PPO hyper-parameters for CartPole-v1 (hyperparams/ppo.yml), used for the generator
 #: unless ``gen_kwargs`` overrides them. The linear schedules decay over one ``learn`` call.
-DEFAULT_PPO_KWARGS: dict[str, Any] = dict(TEACHER_CONFIGS["CartPole-v1"].hyperparams)
+DEFAULT_PPO_KWARGS: dict[str, Any] = dict(PPO_CARTPOLE.hyperparams)
 
 #: Default number of parallel generator environments (rl-zoo3's ``n_envs`` for CartPole PPO).
-DEFAULT_N_ENVS = TEACHER_CONFIGS["CartPole-v1"].n_envs
+DEFAULT_N_ENVS = PPO_CARTPOLE.n_envs
 
 
 def _require_imitation() -> None:
