@@ -279,6 +279,55 @@ def table3(records: list[dict[str, Any]], n: int) -> list[str]:
     return lines
 
 
+#: P levels of the sample-efficiency table.
+EFFICIENCY_LEVELS = (0.9, 0.99)
+
+
+def first_reaching(record: dict[str, Any], level: float) -> int | None:
+    """Env steps of the first learning-curve point of ``record`` with P >= ``level``."""
+    for point in record.get("curve") or []:
+        if point["p"] >= level:
+            return int(point["timesteps"])
+    return None
+
+
+def efficiency_table(records: list[dict[str, Any]], n: int) -> list[str]:
+    """Env steps to first reach each P level on the learning curves (held-out seeds), per
+    algorithm and env: runs that got there, their median, and the ratio to SAIL's median."""
+    groups = _groups(records)
+    head = "| env | algorithm | runs with a curve | " + " | ".join(
+        f"reached P >= {lv} | median steps | x SAIL" for lv in EFFICIENCY_LEVELS
+    )
+    lines = [head + " |", "|---|---|---|" + "---|---|---|" * len(EFFICIENCY_LEVELS)]
+    for e in _envs(records):
+        medians: dict[tuple[str, str, float], float] = {}
+        rows = []
+        keys = sorted(
+            {(a, v) for (a, v, env, m) in groups if env == e and m == n},
+            key=lambda av: (ORDER.index(av[0]) if av[0] in ORDER else 99, av[1]),
+        )
+        for algo, variant in keys:
+            rs = [r for r in groups[(algo, variant, e, n)] if r.get("curve")]
+            if not rs:
+                continue
+            cells = []
+            for lv in EFFICIENCY_LEVELS:
+                hits = [s for s in (first_reaching(r, lv) for r in rs) if s is not None]
+                med = float(np.median(hits)) if hits else None
+                if med is not None:
+                    medians[(algo, variant, lv)] = med
+                cells.append((len(hits), med))
+            rows.append((algo, variant, len(rs), cells))
+        for algo, variant, runs, cells in rows:
+            parts = []
+            for lv, (hits, med) in zip(EFFICIENCY_LEVELS, cells, strict=True):
+                sail = medians.get(("sail", "default", lv))
+                ratio = _fmt(med / sail) if med is not None and sail else "-"
+                parts.append(f"{hits}/{runs} | {_fmt(med, 0)} | {ratio}")
+            lines.append(f"| {e} | {_label(algo, variant)} | {runs} | " + " | ".join(parts) + " |")
+    return lines
+
+
 def _mean_curve(rs: list[dict[str, Any]], field: str) -> tuple[np.ndarray, np.ndarray]:
     """Mean of ``field`` over runs at each curve point index (points are at fixed steps)."""
     by_step: dict[int, list[tuple[float, float]]] = defaultdict(list)
@@ -411,6 +460,14 @@ def render(results: Path, out: Path) -> str:
         *table3(records, n),
         "",
         "D accuracy and G loss are SAIL's `last_train_stats` at the end of training.",
+        "",
+        f"## Sample efficiency ({n} trajectories)",
+        "",
+        *efficiency_table(records, n),
+        "",
+        "Env steps at the first learning-curve evaluation (every `curve_freq` steps, on held-out "
+        "seeds) with P at or above the level; `x SAIL`: the ratio of medians to SAIL's. A run "
+        "that never got there is counted in `runs` only; BC and BCO have no curve.",
         "",
         "## Plots",
         "",

@@ -537,9 +537,19 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"demonstrations not found: {args.demos}")
     cls = known_algorithms()[args.algo]
     env = make_vec_env(resolve_env_id(env_id), n_envs=args.n_envs, seed=args.seed)
-    model = cls(
-        "MlpPolicy", env, demonstrations=args.demos, seed=args.seed, verbose=args.verbose, **kwargs
-    )
+    try:
+        model = cls(
+            "MlpPolicy",
+            env,
+            demonstrations=args.demos,
+            seed=args.seed,
+            verbose=args.verbose,
+            **kwargs,
+        )
+    except TypeError as exc:
+        if "unexpected keyword argument" not in str(exc):
+            raise
+        raise CLIError(f"--kwargs: {exc}") from None
     model.learn(args.timesteps, progress_bar=True)
     model.save(args.out)
     print(f"saved {args.algo} model trained for {model.num_timesteps} env steps to {args.out}")

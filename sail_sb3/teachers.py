@@ -6,8 +6,9 @@ Two kinds of teacher are available:
   instantaneous to build. Only controllers that reach their environment's band
   (:data:`TEACHER_BANDS`) on 100 held-out evaluation episodes are shipped. The discrete ones
   (CartPole, MountainCar, Acrobot, LunarLander) return integer actions; those of the
-  continuous (``Box``) environments (Pendulum, MountainCarContinuous, LunarLanderContinuous)
-  return ``float32`` arrays of the action space's shape.
+  continuous (``Box``) environments (Pendulum, MountainCarContinuous, LunarLanderContinuous,
+  and MuJoCo's InvertedPendulum with the ``mujoco`` extra) return ``float32`` arrays of the
+  action space's shape.
 * **trained**: Stable-Baselines3 agents trained with rl-zoo3's published hyper-parameters
   (:data:`TEACHER_CONFIGS`, :func:`train_teacher`; PPO, DQN or SAC). Trained zips are looked
   up in the cache directory (:func:`teacher_cache_dir`) and then in the repository's
@@ -67,6 +68,8 @@ TEACHER_BANDS: dict[str, float] = {
     "Pendulum-v1": -160.0,
     "MountainCarContinuous-v0": 90.0,
     "LunarLanderContinuous": 230.0,
+    # MuJoCo (``pip install "sail-sb3[mujoco]"``): the maximum return, 1000 steps of +1.
+    "InvertedPendulum": 1000.0,
 }
 
 #: Environment variable naming the directory of trained teachers.
@@ -366,6 +369,38 @@ def lunar_lander_continuous_controller(obs: np.ndarray) -> np.ndarray:
     return np.asarray(heuristic(_LUNAR_CONTINUOUS, obs), dtype=np.float32)
 
 
+#: Gains of the InvertedPendulum controller ``u = k . [x, theta, x_dot, theta_dot]``: the
+#: discrete-time LQR gains (``Q = I``, ``R = 1``; 0.595, 7.21, 1.03, 1.34), rounded, of the
+#: environment's step (``dt = 0.04``) linearised about upright at rest by central finite
+#: differences of MuJoCo's simulation (the same on mujoco 2.3.7 / ``-v4`` and 3.x / ``-v5``).
+INVERTED_PENDULUM_GAINS = (0.6, 7.2, 1.0, 1.3)
+
+
+def inverted_pendulum_controller(obs: np.ndarray) -> np.ndarray:
+    """Linear state feedback (LQR) for MuJoCo's InvertedPendulum.
+
+    ``u = 0.6 x + 7.2 theta + 1.0 x_dot + 1.3 theta_dot`` (:data:`INVERTED_PENDULUM_GAINS`):
+    the cart is pushed under the falling pole, and back to the centre of the rail. From the
+    default start states (``reset_noise_scale=0.01``) the force stays below 0.1 (the actuator
+    allows ``[-3, 3]``) and the pole within 0.01 rad of upright (the episode terminates beyond
+    0.2 rad); it still balances for the whole 1000 steps from 20 times larger start
+    perturbations (``reset_noise_scale=0.2`` on ``-v5``; both measured on 20 held-out seeds).
+
+    Needs the ``mujoco`` extra (``pip install "sail-sb3[mujoco]"``) to make the environment;
+    the controller itself is plain numpy.
+
+    Args:
+        obs: ``[cart position, pole angle, cart velocity, pole angular velocity]``.
+
+    Returns:
+        The force, shape ``(1,)``, clipped to ``[-3, 3]``.
+    """
+    k_x, k_theta, k_x_dot, k_theta_dot = INVERTED_PENDULUM_GAINS
+    x, theta, x_dot, theta_dot = (float(v) for v in obs[:4])
+    force = k_x * x + k_theta * theta + k_x_dot * x_dot + k_theta_dot * theta_dot
+    return np.array([np.clip(force, -3.0, 3.0)], dtype=np.float32)
+
+
 _SCRIPTED: dict[str, tuple[Callable[[np.ndarray], Any], str]] = {
     "CartPole-v1": (cartpole_controller, "LQR-like linear state feedback"),
     "MountainCar-v0": (mountain_car_controller, "velocity bang-bang, position-chosen first push"),
@@ -380,6 +415,8 @@ _SCRIPTED: dict[str, tuple[Callable[[np.ndarray], Any], str]] = {
         lunar_lander_continuous_controller,
         "gymnasium lunar_lander.heuristic (continuous)",
     ),
+    # MuJoCo (the ``mujoco`` extra): building the teacher makes the environment.
+    "InvertedPendulum": (inverted_pendulum_controller, "LQR linear state feedback"),
 }
 
 

@@ -7,6 +7,7 @@ SAIL, BCO and IUPE and asserts the exception type and the words the message must
 
 from __future__ import annotations
 
+import dataclasses
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -24,7 +25,7 @@ from sail_sb3.demos import (
     observation_only,
     save_demonstrations,
 )
-from tests.envs import WalkEnv, walk_teacher
+from tests.envs import BoxWalkEnv, WalkEnv, box_walk_teacher, walk_teacher
 
 ALGOS = [SAIL, BCO, IUPE]
 FAST: dict[type, dict[str, Any]] = {
@@ -356,8 +357,6 @@ def test_model_of_another_algorithm(cls, demos, tmp_path):
 
 # --------------------------------------------------------------------- actions, when asked for
 def _walk_trajectories(tmp: Path, change: Callable[[list[Any]], None] | None = None) -> list[Any]:
-    import dataclasses
-
     trajs = collect_trajectories(walk_teacher, WalkEnv(), 3, seed=0)
     trajs = [dataclasses.replace(t) for t in trajs]
     if change is not None:
@@ -366,8 +365,6 @@ def _walk_trajectories(tmp: Path, change: Callable[[list[Any]], None] | None = N
 
 
 def _set_acts(index: int, make_acts: Callable[[int], np.ndarray]) -> Callable[[list[Any]], None]:
-    import dataclasses
-
     def change(trajs: list[Any]) -> None:
         t = trajs[index]
         trajs[index] = dataclasses.replace(t, acts=make_acts(len(t.obs) - 1))
@@ -445,3 +442,89 @@ def test_good_actions_pass_the_check(tmp_path):
         load_demonstrations(tmp_path / "walk.npz", action_space=spaces.Discrete(3)).n_trajectories
         == 3
     )
+
+
+# --------------------------------------------------------------------- Box actions
+def _box_trajectories(change: Callable[[np.ndarray], np.ndarray] | None = None) -> list[Any]:
+    trajs = collect_trajectories(box_walk_teacher, BoxWalkEnv(), 3, seed=0)
+    if change is not None:
+        trajs[1] = dataclasses.replace(trajs[1], acts=change(np.array(trajs[1].acts)))
+    return trajs
+
+
+def _set_box(step: int, value: Any) -> Callable[[np.ndarray], np.ndarray]:
+    def change(acts: np.ndarray) -> np.ndarray:
+        acts[step] = value
+        return acts
+
+    return change
+
+
+BOX_SPACE = spaces.Box(np.array([-1.0, -3.0]), np.array([1.0, 1.0]), dtype=np.float32)
+BOX_ACTION_CASES: list[tuple[str, Callable[[], Any], list[str]]] = [
+    (
+        "flat-actions",
+        lambda: _box_trajectories(lambda a: a[:, 0]),
+        ["trajectory 1", "actions of shape", "expected", "(2,)"],
+    ),
+    (
+        "outside-the-bounds",
+        lambda: _box_trajectories(_set_box(3, [0.0, 2.0])),
+        ["trajectory 1, step 3", "not in action_space"],
+    ),
+    (
+        "nan-action",
+        lambda: _box_trajectories(_set_box(0, [np.nan, 0.0])),
+        ["trajectory 1, step 0", "nan"],
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("make_source", "words"),
+    [c[1:] for c in BOX_ACTION_CASES],
+    ids=[c[0] for c in BOX_ACTION_CASES],
+)
+def test_box_actions_are_checked_when_asked_for(make_source, words):
+    source = make_source()
+    with pytest.raises(DemonstrationError) as info:
+        load_demonstrations(source, action_space=BOX_SPACE)
+    for word in words:
+        assert word in str(info.value), f"{word!r} not in {info.value}"
+
+
+def test_good_box_actions_pass_the_check():
+    assert load_demonstrations(_box_trajectories(), action_space=BOX_SPACE).n_trajectories == 3
+
+
+# --------------------------------------------------------------------- imitation habits
+HABIT_CASES: list[tuple[dict[str, Any], list[str]]] = [
+    ({"rng": np.random.default_rng(0)}, ["['rng']", "seed=<int>"]),
+    ({"venv": None}, ["['venv']", "as env=", '("MlpPolicy", venv, ...)']),
+    (
+        {"observation_space": spaces.Box(-1, 1), "action_space": spaces.Discrete(3)},
+        ["['action_space', 'observation_space']", "read from the environment"],
+    ),
+    ({"demo_batch_size": 64}, ["['demo_batch_size']", "GAIL argument"]),
+    ({"nsteps": 3}, ["['nsteps']", "help(sail_sb3."]),
+]
+
+
+@pytest.mark.parametrize("cls", ALGOS, ids=lambda c: c.__name__)
+@pytest.mark.parametrize(
+    ("kwargs", "words"), HABIT_CASES, ids=[next(iter(kw)) for kw, _ in HABIT_CASES]
+)
+def test_unknown_arguments_name_the_class_and_the_fix(cls, kwargs, words):
+    with pytest.raises(TypeError) as info:
+        make(cls, **kwargs)
+    message = str(info.value)
+    assert message.startswith(f"{cls.__name__}() got unexpected keyword argument(s)"), message
+    assert "LfOAlgorithm" not in message
+    for word in words:
+        assert word in message, f"{word!r} not in {message}"
+
+
+@pytest.mark.parametrize("cls", ALGOS, ids=lambda c: c.__name__)
+def test_train_says_learn(cls):
+    with pytest.raises(TypeError, match=r"learn\(total_timesteps\)"):
+        make(cls).train(n_epochs=1)

@@ -332,3 +332,17 @@ def test_train_rejects_bad_kwargs(tmp_path, capsys):
         ]
     )
     assert code == 2 and "--kwargs" in capsys.readouterr().err
+
+
+def test_unknown_kwargs_key_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    demos = tmp_path / "d.npz"
+    assert main(["collect", "--env", "CartPole-v1", "--kind", "scripted", "--n", "1", "--out",
+                 str(demos)]) == 0  # fmt: skip
+    argv = ["train", "--env", "CartPole-v1", "--demos", str(demos), "--timesteps", "100"]
+    code = main([*argv, "--out", str(tmp_path / "m.zip"), "--kwargs", '{"nsteps": 3}'])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "SAIL() got unexpected keyword argument(s) ['nsteps']" in err
+    assert "Traceback" not in err and "LfOAlgorithm" not in err

@@ -36,7 +36,7 @@ class BCO(LfOAlgorithm):
     def __init__(
         self,
         policy: str | type[LfOPolicy],
-        env: GymEnv | str | None,
+        env: GymEnv | str | None = None,
         demonstrations: Any = None,
         *,
         alpha: float = 0.0,

@@ -79,6 +79,22 @@ __all__ = [
 
 SelfLfO = TypeVar("SelfLfO", bound="LfOAlgorithm")
 
+#: What to write instead of the keyword arguments that code moved over from imitation's BC or
+#: GAIL passes (the swap-in guide's lines); ``{cls}`` is the class the user called.
+IMITATION_HABITS: dict[str, str] = {
+    "rng": "pass seed=<int> (every random source is seeded from it) instead of imitation's rng=",
+    "venv": 'pass the environment as env=, the second argument: {cls}("MlpPolicy", venv, ...)',
+    "observation_space": (
+        'the spaces are read from the environment: pass it as env= ({cls}("MlpPolicy", venv, '
+        "...)) instead of observation_space= / action_space="
+    ),
+    "demo_batch_size": "{cls} has no discriminator batch of demonstrations (a GAIL argument)",
+    "gen_algo": "{cls} trains its own policy: drop gen_algo= (a GAIL argument)",
+    "reward_net": "{cls} learns no reward: drop reward_net= (a GAIL argument)",
+    "allow_variable_horizon": "{cls} accepts episodes of any length: drop allow_variable_horizon=",
+}
+IMITATION_HABITS["action_space"] = IMITATION_HABITS["observation_space"]
+
 
 class LfOAlgorithm(BaseAlgorithm):
     """Base class of the LfO family: random exploration, inverse dynamics, BC, rollouts.
@@ -131,7 +147,7 @@ class LfOAlgorithm(BaseAlgorithm):
     def __init__(
         self,
         policy: str | type[LfOPolicy],
-        env: GymEnv | str | None,
+        env: GymEnv | str | None = None,
         demonstrations: Any = None,
         *,
         learning_rate: float | Schedule = 5e-4,
@@ -157,7 +173,10 @@ class LfOAlgorithm(BaseAlgorithm):
         seed: int | None = None,
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
+        **unexpected: Any,
     ) -> None:
+        if unexpected:
+            raise self._unexpected_arguments(unexpected)
         if isinstance(policy, str) and policy not in self.policy_aliases:
             raise ValueError(f"unknown policy {policy!r}; known: {sorted(self.policy_aliases)}")
         if hasattr(env, "observation_space"):  # fail before SB3's own, vaguer checks
@@ -212,6 +231,31 @@ class LfOAlgorithm(BaseAlgorithm):
             self.set_demonstrations(demonstrations)
 
     # ------------------------------------------------------------------ set-up
+    @classmethod
+    def _unexpected_arguments(cls, unexpected: dict[str, Any]) -> TypeError:
+        """A ``TypeError`` naming the class the user called and, for arguments of imitation's
+        BC and GAIL, what to write instead."""
+        name = cls.__name__
+        lines = [f"{name}() got unexpected keyword argument(s) {sorted(unexpected)}"]
+        hints = {IMITATION_HABITS[k].format(cls=name) for k in unexpected if k in IMITATION_HABITS}
+        lines += sorted(hints)
+        if set(unexpected) - set(IMITATION_HABITS):
+            lines.append(f"see help(sail_sb3.{name}) for its arguments")
+        return TypeError("; ".join(lines))
+
+    def train(self, *args: Any, **kwargs: Any) -> None:
+        """Not a method of this API: ``learn(total_timesteps)`` trains, as in SB3.
+
+        Raises:
+            TypeError: always, saying what to call instead (imitation's BC and GAIL train with
+                ``train(n_epochs=...)`` / ``train(total_timesteps=...)``).
+        """
+        raise TypeError(
+            f"{type(self).__name__} trains with learn(total_timesteps), as SB3's algorithms do, "
+            "not imitation's train(): total_timesteps counts environment steps, the random "
+            "phase included"
+        )
+
     @staticmethod
     def _check_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> None:
         check_action_space(action_space)

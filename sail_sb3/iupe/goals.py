@@ -60,6 +60,27 @@ def mountain_car_continuous_goal(traj: StudentTrajectory) -> bool:
     return bool(traj.obs[-1][0] >= 0.45)
 
 
+#: Length of an InvertedPendulum episode that never terminates (``max_episode_steps`` of
+#: both ``-v4`` and ``-v5``).
+INVERTED_PENDULUM_STEPS = 1000
+
+
+def inverted_pendulum_goal(
+    traj: StudentTrajectory, min_length: int = INVERTED_PENDULUM_STEPS
+) -> bool:
+    """InvertedPendulum (MuJoCo): the pole stayed up for the whole episode.
+
+    The episode terminates once the pole leans more than 0.2 rad, so the goal is an episode
+    of ``min_length`` steps (the time limit, :data:`INVERTED_PENDULUM_STEPS`) that did not
+    terminate.
+
+    Args:
+        traj: the episode.
+        min_length: number of steps the episode must last.
+    """
+    return len(traj) >= min_length and not traj.terminated
+
+
 GOALS: dict[str, GoalFn] = {
     "CartPole-v1": cartpole_goal,
     "MountainCar-v0": mountain_car_goal,
@@ -69,6 +90,7 @@ GOALS: dict[str, GoalFn] = {
     "MountainCarContinuous-v0": mountain_car_continuous_goal,
     # Same landing as the discrete LunarLander: the observation is the same.
     "LunarLanderContinuous": lunar_lander_goal,
+    "InvertedPendulum": inverted_pendulum_goal,
 }
 """Shipped goal-aware functions, keyed by canonical environment name
 (:func:`~sail_sb3.common.compat.canonical_env_name`)."""

@@ -36,7 +36,7 @@ class IUPE(LfOAlgorithm):
     def __init__(
         self,
         policy: str | type[LfOPolicy],
-        env: GymEnv | str | None,
+        env: GymEnv | str | None = None,
         demonstrations: Any = None,
         *,
         goal_fn: GoalFn | None = None,

@@ -99,7 +99,7 @@ class SAIL(LfOAlgorithm):
     def __init__(
         self,
         policy: str | type[LfOPolicy],
-        env: GymEnv | str | None,
+        env: GymEnv | str | None = None,
         demonstrations: Any = None,
         *,
         learning_rate: float | Schedule = 5e-4,
