@@ -317,14 +317,14 @@ def known_algorithms() -> dict[str, type[Any]]:
     """Algorithm classes ``evaluate --algo`` can load, by lower-case name.
 
     Returns:
-        ``ppo``, ``dqn`` and ``a2c`` from Stable-Baselines3, plus ``sail_sb3``'s ``sail``,
-        ``bco`` and ``iupe``.
+        ``ppo``, ``dqn``, ``a2c``, ``sac`` and ``td3`` from Stable-Baselines3, plus
+        ``sail_sb3``'s ``sail``, ``bco`` and ``iupe``.
     """
-    from stable_baselines3 import A2C, DQN, PPO
+    from stable_baselines3 import A2C, DQN, PPO, SAC, TD3
 
     import sail_sb3
 
-    algos: dict[str, type[Any]] = {"ppo": PPO, "dqn": DQN, "a2c": A2C}
+    algos: dict[str, type[Any]] = {"ppo": PPO, "dqn": DQN, "a2c": A2C, "sac": SAC, "td3": TD3}
     for name in ("sail", "bco", "iupe"):
         cls = getattr(sail_sb3, name.upper(), None)
         if isinstance(cls, type):
@@ -333,14 +333,13 @@ def known_algorithms() -> dict[str, type[Any]]:
 
 
 def _infer_algo(path: Path) -> str | None:
-    """The SB3 algorithm of a zip, told from its ``data`` (policy class module, parameters)."""
-    import zipfile
+    """The algorithm of a zip, told from its ``data``: the ``algorithm`` that ``sail_sb3``'s
+    models record, else SB3's policy class module and parameters."""
+    from sail_sb3.common.checkpoints import saved_data
 
-    try:
-        with zipfile.ZipFile(path) as archive:
-            data = json.loads(archive.read("data").decode("utf-8"))
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return None
+    data = saved_data(path)
+    if isinstance(data.get("algorithm"), str):
+        return str(data["algorithm"]).lower()  # written by LfOAlgorithm.save
     module = str(data.get("policy_class", {}).get("__module__", ""))
     parts = module.split(".")
     if len(parts) < 2 or parts[0] != "stable_baselines3":
@@ -383,8 +382,8 @@ def _add_evaluate(subparsers: Any) -> None:
         "--algo",
         metavar="NAME",
         default=None,
-        help="algorithm of --model: ppo, dqn, a2c, or sail / bco when sail_sb3 provides them "
-        "(default: told from the zip for SB3's algorithms)",
+        help="algorithm of --model: ppo, dqn, a2c, sac, td3, sail, bco or iupe (default: told "
+        "from the zip)",
     )
     parser.add_argument(
         "--episodes",

@@ -299,9 +299,7 @@ def test_train_saves_a_model_that_evaluate_loads(tmp_path, capsys):
                 "--env",
                 "CartPole-v1",
                 "--model",
-                str(out) + ".zip",
-                "--algo",
-                "sail",
+                str(out) + ".zip",  # no --algo: the zip records its algorithm
                 "--kind",
                 "scripted",
                 "--episodes",
@@ -310,7 +308,18 @@ def test_train_saves_a_model_that_evaluate_loads(tmp_path, capsys):
         )
         == 0
     )
-    assert "P:" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "P:" in printed and "(sail)" in printed
+
+
+def test_evaluate_tells_sac_zips(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    from stable_baselines3 import SAC
+
+    path = tmp_path / "sac_pendulum.zip"
+    SAC("MlpPolicy", "Pendulum-v1", seed=0, device="cpu", buffer_size=100).save(path)
+    argv = ["evaluate", "--env", "Pendulum-v1", "--kind", "scripted", "--episodes", "1"]
+    assert main([*argv, "--model", str(path)]) == 0
+    assert "(sac)" in capsys.readouterr().out
 
 
 def test_train_rejects_bad_kwargs(tmp_path, capsys):
