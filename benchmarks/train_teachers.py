@@ -168,6 +168,16 @@ def _table(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+#: Environments that need the ``mujoco`` extra.
+MUJOCO_ENVS = ("InvertedPendulum", "Hopper", "HalfCheetah")
+
+
+def _default_envs() -> list[str]:
+    from sail_sb3.common.compat import mujoco_available
+
+    return [e for e in TEACHER_BANDS if mujoco_available() or e not in MUJOCO_ENVS]
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     """Command-line entry point.
 
@@ -178,7 +188,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         The full content written to ``results.json``.
     """
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--envs", nargs="+", default=list(TEACHER_BANDS))
+    parser.add_argument(
+        "--envs",
+        nargs="+",
+        default=_default_envs(),
+        help="environments (default: every env with a band, MuJoCo's where mujoco is installed)",
+    )
     parser.add_argument("--out", type=Path, default=Path("benchmarks/teachers"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--episodes", type=int, default=100)

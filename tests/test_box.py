@@ -3,7 +3,7 @@
 The action-space design of :mod:`sail_sb3.common.actions`: identity-style learning tests on a
 2-D continuous walk with asymmetric bounds (the LfO analogue of SB3's ``IdentityEnvBox``),
 ``Discrete.start`` honoured, actions stored in the space's shape and dtype, save/load, and
-the gradient paths of SAIL's G and D for Box actions.
+and SB3's and imitation's tools on Box models.
 """
 
 from __future__ import annotations
@@ -208,47 +208,8 @@ def test_same_seed_same_run(box_demos):
         assert th.equal(p, q)
 
 
-# ------------------------------------------------------------------- gradients of G and D
-def _pi_grad_norm(model: SAIL, loss: th.Tensor) -> float:
-    model.policy.zero_grad()
-    loss.backward()
-    return sum(float(p.grad.abs().sum()) for p in model.policy.parameters() if p.grad is not None)
-
-
-@pytest.mark.parametrize("mode", ["mean", "sample"])
-def test_generator_loss_reaches_policy_only_when_on(box_demos, mode):
-    on = fast(SAIL, box_demos, generator_action=mode)
-    off = fast(SAIL, box_demos, generator_action=mode, generator_loss=False)
-    obs, next_obs = on._teacher
-    assert _pi_grad_norm(on, on.generator_policy_loss(obs, next_obs)) > 0
-    assert _pi_grad_norm(off, off.generator_policy_loss(obs, next_obs)) == 0
-
-
-def test_generator_takes_pis_action_itself(box_demos):
-    # No straight-through trick: G's input is exactly pi's mean, in [-1, 1] units.
-    model = fast(SAIL, box_demos)
-    obs = model._teacher[0][:16]
-    params = model.policy.action_params(obs)
-    th.testing.assert_close(model.action_input(params), params[:, :2])
-
-
-def test_adversarial_loss_reaches_policy_and_discriminator_step_does_not(box_demos):
-    model = fast(SAIL, box_demos).learn(400)
-    windows = model._student_windows(4)
-    assert _pi_grad_norm(model, model.adversarial_policy_loss(windows)) > 0
-    before = [p.detach().clone() for p in model.policy.parameters()]
-    model.discriminator_step()
-    for a, b in zip(before, model.policy.parameters(), strict=True):
-        assert th.equal(a, b)
-
-
-def test_adversarial_switch_off_leaves_policy_to_bc(box_demos):
-    model = fast(SAIL, box_demos, adversarial_loss=False).learn(400)
-    before = [p.detach().clone() for p in model.policy.parameters()]
-    stats = model._after_rollouts([])
-    assert "adversarial_loss" not in stats and "discriminator_loss" in stats
-    for a, b in zip(before, model.policy.parameters(), strict=True):
-        assert th.equal(a, b)
+# The gradient paths of G and D for Box actions are tested with the Discrete ones, in
+# tests/test_sail.py (GRADIENT_CASES).
 
 
 # ------------------------------------------------------------------------- SB3, imitation

@@ -51,6 +51,8 @@ NEEDS_IMITATION = {
 }
 #: Examples that write tensorboard files (``tensorboard`` is not a core dependency).
 NEEDS_TENSORBOARD = {"logging_tensorboard"}
+#: Examples that need the ``mujoco`` extra.
+NEEDS_MUJOCO = {"continuous_mujoco"}
 
 requires_mkdocs = pytest.mark.skipif(
     importlib.util.find_spec("mkdocs") is None
@@ -62,6 +64,10 @@ requires_mkdocs = pytest.mark.skipif(
 requires_tensorboard = pytest.mark.skipif(
     importlib.util.find_spec("tensorboard") is None,
     reason="needs the optional 'tensorboard' package for SB3's tensorboard output",
+)
+requires_mujoco = pytest.mark.skipif(
+    importlib.util.find_spec("mujoco") is None,
+    reason="needs the optional 'mujoco' package: pip install \"sail-sb3[mujoco]\"",
 )
 requires_chromium = pytest.mark.skipif(
     not CHROMIUM.exists(),
@@ -77,6 +83,8 @@ def _example_params() -> list[Any]:
             marks.append(requires_imitation)
         if path.stem in NEEDS_TENSORBOARD:
             marks.append(requires_tensorboard)
+        if path.stem in NEEDS_MUJOCO:
+            marks.append(requires_mujoco)
         params.append(pytest.param(path, marks=marks, id=path.stem))
     return params
 
@@ -88,7 +96,7 @@ def _pages() -> dict[Path, str]:
 # --------------------------------------------------------------------------------- examples
 def test_examples_exist() -> None:
     assert len(EXAMPLES) >= 10, EXAMPLES
-    known = NEEDS_IMITATION | NEEDS_TENSORBOARD
+    known = NEEDS_IMITATION | NEEDS_TENSORBOARD | NEEDS_MUJOCO
     assert known <= {p.stem for p in EXAMPLES}, known - {p.stem for p in EXAMPLES}
 
 

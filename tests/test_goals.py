@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from sail_sb3.common.buffers import StudentTrajectory
-from sail_sb3.common.compat import make_env, resolve_env_id
+from sail_sb3.common.compat import make_env, mujoco_available, resolve_env_id
 from sail_sb3.evaluation import EVAL_SEED, RandomPolicy
 from sail_sb3.iupe.goals import (
     GOALS,
     goal_for,
+    inverted_pendulum_goal,
     lunar_lander_goal,
     mountain_car_continuous_goal,
     pendulum_goal,
@@ -18,6 +19,11 @@ from sail_sb3.iupe.goals import (
 from sail_sb3.teachers import scripted_teacher
 
 CONTINUOUS_ENVS = ["Pendulum-v1", "MountainCarContinuous-v0", "LunarLanderContinuous"]
+
+requires_mujoco = pytest.mark.skipif(
+    not mujoco_available(),
+    reason="needs the optional 'mujoco' package: pip install \"sail-sb3[mujoco]\"",
+)
 
 
 def _episode(policy, env_id: str, seed: int) -> StudentTrajectory:
@@ -42,6 +48,9 @@ def test_goals_are_keyed_by_canonical_name() -> None:
     assert GOALS["LunarLanderContinuous"] is lunar_lander_goal
     assert goal_for(resolve_env_id("LunarLanderContinuous")) is lunar_lander_goal
     assert goal_for("LunarLanderContinuous") is lunar_lander_goal
+    assert GOALS["InvertedPendulum"] is inverted_pendulum_goal
+    for env_id in ("InvertedPendulum", "InvertedPendulum-v4", "InvertedPendulum-v5"):
+        assert goal_for(env_id) is inverted_pendulum_goal
 
 
 @pytest.mark.parametrize("name", CONTINUOUS_ENVS)
@@ -72,3 +81,29 @@ def test_mountain_car_continuous_goal_is_the_flag() -> None:
 
     assert mountain_car_continuous_goal(traj(0.45))
     assert not mountain_car_continuous_goal(traj(0.44))
+
+
+def test_inverted_pendulum_goal_is_the_full_episode() -> None:
+    def traj(length: int, terminated: bool) -> StudentTrajectory:
+        obs = np.zeros((length + 1, 4))
+        return StudentTrajectory(obs, np.zeros((length, 1)), float(length), terminated)
+
+    assert inverted_pendulum_goal(traj(1000, False))  # truncated by the time limit
+    assert not inverted_pendulum_goal(traj(1000, True))  # fell on the last step
+    assert not inverted_pendulum_goal(traj(999, False))  # cut short (a shorter limit)
+    assert not inverted_pendulum_goal(traj(12, True))
+    assert inverted_pendulum_goal(traj(200, False), min_length=200)
+
+
+@requires_mujoco
+def test_inverted_pendulum_teacher_reaches_the_goal_random_does_not() -> None:
+    teacher = scripted_teacher("InvertedPendulum")
+    goal = goal_for("InvertedPendulum")
+    for seed in range(EVAL_SEED, EVAL_SEED + 3):
+        episode = _episode(teacher, "InvertedPendulum", seed)
+        assert len(episode) == 1000 and not episode.terminated
+        assert goal(episode), seed
+    random = RandomPolicy(make_env("InvertedPendulum").action_space, seed=0)
+    episode = _episode(random, "InvertedPendulum", EVAL_SEED)
+    assert episode.terminated
+    assert not goal(episode)

@@ -21,7 +21,7 @@ from sail_sb3.demos import collect_trajectories
 from sail_sb3.evaluation import evaluate_performance, random_return
 from sail_sb3.teachers import scripted_teacher
 from tests.conftest import requires_imitation
-from tests.envs import WalkEnv, walk_teacher
+from tests.envs import BoxWalkEnv, WalkEnv, box_walk_teacher, walk_teacher
 
 # Small, fast settings for the unit tests below (the learning test uses the defaults).
 FAST = dict(
@@ -257,18 +257,38 @@ def _pi_grad_norm(model: SAIL, loss: th.Tensor) -> float:
     return sum(float(p.grad.abs().sum()) for p in model.policy.parameters() if p.grad is not None)
 
 
-@pytest.mark.parametrize("mode", ["straight_through", "soft"])
-def test_generator_loss_reaches_policy_only_when_on(cartpole_demos, mode):
-    on = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, generator_action=mode, seed=0, **FAST)
-    off = SAIL(
-        "MlpPolicy",
-        "CartPole-v1",
-        cartpole_demos,
-        generator_action=mode,
-        seed=0,
-        generator_loss=False,
-        **FAST,
-    )
+#: (action space, generator_action): the gradient paths for Discrete (CartPole) and Box actions
+#: (the continuous walk of tests/envs.py).
+GRADIENT_CASES = [
+    ("discrete", "straight_through"),
+    ("discrete", "soft"),
+    ("box", "mean"),
+    ("box", "sample"),
+]
+
+
+@pytest.fixture(scope="module")
+def box_demos():
+    return collect_trajectories(box_walk_teacher, BoxWalkEnv(), 10, seed=0)
+
+
+@pytest.fixture
+def make_sail(cartpole_demos, box_demos):
+    """``make_sail(space, **kwargs)``: a fast SAIL on CartPole or on the continuous walk."""
+
+    def make(space: str, **kwargs) -> SAIL:
+        env, demos = (
+            ("CartPole-v1", cartpole_demos) if space == "discrete" else (BoxWalkEnv(), box_demos)
+        )
+        return SAIL("MlpPolicy", env, demos, seed=0, **{**FAST, **kwargs})
+
+    return make
+
+
+@pytest.mark.parametrize(("space", "mode"), GRADIENT_CASES)
+def test_generator_loss_reaches_policy_only_when_on(make_sail, space, mode):
+    on = make_sail(space, generator_action=mode)
+    off = make_sail(space, generator_action=mode, generator_loss=False)
     obs, next_obs = on._teacher
     assert _pi_grad_norm(on, on.generator_policy_loss(obs, next_obs)) > 0
     assert _pi_grad_norm(off, off.generator_policy_loss(obs, next_obs)) == 0
@@ -278,27 +298,36 @@ def test_generator_loss_reaches_policy_only_when_on(cartpole_demos, mode):
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in off.generator.parameters())
 
 
-def test_adversarial_loss_reaches_policy_and_discriminator_step_does_not(cartpole_demos):
-    model = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, seed=0, **FAST)
+def test_generator_takes_pis_box_action_itself(make_sail):
+    # No straight-through trick for Box actions: G's input is pi's mean, in [-1, 1] units.
+    model = make_sail("box")
+    params = model.policy.action_params(model._teacher[0][:16])
+    th.testing.assert_close(model.action_input(params), params[:, :2])
+
+
+@pytest.mark.parametrize("space", ["discrete", "box"])
+def test_adversarial_loss_reaches_policy_and_discriminator_step_does_not(make_sail, space):
+    model = make_sail(space)
     model.learn(600)  # fills the replay buffer
     windows = model._student_windows(4)
     assert _pi_grad_norm(model, model.adversarial_policy_loss(windows)) > 0
     before = [p.detach().clone() for p in model.policy.parameters()]
     g_before = [p.detach().clone() for p in model.generator.parameters()]
     model.discriminator_step()
-    for a, b in zip(before, model.policy.parameters(), strict=False):
+    for a, b in zip(before, model.policy.parameters(), strict=True):
         assert th.equal(a, b)
-    for a, b in zip(g_before, model.generator.parameters(), strict=False):
+    for a, b in zip(g_before, model.generator.parameters(), strict=True):
         assert th.equal(a, b)
 
 
-def test_adversarial_switch_off_leaves_policy_to_bc(cartpole_demos):
-    model = SAIL("MlpPolicy", "CartPole-v1", cartpole_demos, seed=0, adversarial_loss=False, **FAST)
+@pytest.mark.parametrize("space", ["discrete", "box"])
+def test_adversarial_switch_off_leaves_policy_to_bc(make_sail, space):
+    model = make_sail(space, adversarial_loss=False)
     model.learn(600)
     before = [p.detach().clone() for p in model.policy.parameters()]
     stats = model._after_rollouts([])
     assert "adversarial_loss" not in stats and "discriminator_loss" in stats
-    for a, b in zip(before, model.policy.parameters(), strict=False):
+    for a, b in zip(before, model.policy.parameters(), strict=True):
         assert th.equal(a, b)
 
 

@@ -10,7 +10,7 @@ import pytest
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from sail_sb3.common.compat import make_env, resolve_env_id
+from sail_sb3.common.compat import make_env, mujoco_available, resolve_env_id
 from sail_sb3.evaluation import EVAL_SEED, evaluate
 from sail_sb3.teachers import (
     TEACHER_BANDS,
@@ -36,6 +36,12 @@ N_EPISODES = 100
 N_ENVS = 10
 
 
+#: MuJoCo environments need the optional ``mujoco`` package (the ``mujoco`` extra).
+requires_mujoco = pytest.mark.skipif(
+    not mujoco_available(),
+    reason="needs the optional 'mujoco' package: pip install \"sail-sb3[mujoco]\"",
+)
+
 PAPER_ENVS = ["CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander"]
 CONTINUOUS_ENVS = ["Pendulum-v1", "MountainCarContinuous-v0", "LunarLanderContinuous"]
 
@@ -49,6 +55,7 @@ def test_bands_cover_the_paper_and_continuous_environments() -> None:
         "Pendulum-v1": -160.0,
         "MountainCarContinuous-v0": 90.0,
         "LunarLanderContinuous": 230.0,
+        "InvertedPendulum": 1000.0,
     }
     assert set(PAPER_ENVS) <= set(TEACHER_CONFIGS) <= set(TEACHER_BANDS)
     assert TEACHER_CONFIGS["Pendulum-v1"].algo == "SAC"
@@ -361,3 +368,68 @@ def test_committed_zips_load_with_their_algorithm(name: str, algo: str) -> None:
         pytest.skip(f"no committed trained teacher {name}.zip under benchmarks/teachers/")
     assert teacher_algorithm(path, name) == algo
     assert type(load_sb3_teacher(path, name)).__name__ == algo
+
+
+# --------------------------------------------------------------------------------------------
+# MuJoCo (the ``mujoco`` extra)
+# --------------------------------------------------------------------------------------------
+
+
+@requires_mujoco
+def test_inverted_pendulum_resolves_and_makes_on_this_stack() -> None:
+    from sail_sb3.common.compat import canonical_env_name, gymnasium_major
+
+    expected = "InvertedPendulum-v5" if gymnasium_major() >= 1 else "InvertedPendulum-v4"
+    for env_id in ("InvertedPendulum", "InvertedPendulum-v4", "InvertedPendulum-v5"):
+        assert resolve_env_id(env_id) == expected
+    assert canonical_env_name(expected) == "InvertedPendulum"
+    env = make_env("InvertedPendulum")
+    assert env.spec is not None and env.spec.id == expected
+    assert env.spec.max_episode_steps == 1000
+    assert env.observation_space.shape == (4,)
+    assert env.action_space == gym.spaces.Box(-3.0, 3.0, (1,), np.float32)
+    env.close()
+
+
+@requires_mujoco
+def test_scripted_inverted_pendulum_reaches_band() -> None:
+    # 5 of the held-out episodes (results.json has all 100: 1000 on each, both stacks).
+    teacher = scripted_teacher("InvertedPendulum")
+    result = evaluate(teacher, "InvertedPendulum", n_episodes=5, n_envs=5)
+    assert result.mean_return >= TEACHER_BANDS["InvertedPendulum"], result.mean_return
+    assert list(result.lengths) == [1000] * 5
+
+
+@requires_mujoco
+def test_scripted_inverted_pendulum_actions_follow_sb3() -> None:
+    teacher = scripted_teacher("InvertedPendulum")
+    assert isinstance(load_teacher("InvertedPendulum", kind="scripted"), ScriptedTeacher)
+    env = make_env("InvertedPendulum")
+    space = env.action_space
+    assert teacher.action_space == space
+    obs, _ = env.reset(seed=EVAL_SEED)
+    observations = [obs]
+    for _ in range(50):
+        action, state = teacher.predict(obs)
+        assert state is None
+        assert action.shape == (1,) and action.dtype == np.float32
+        assert space.contains(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not (terminated or truncated)
+        observations.append(obs)
+    batch = np.stack(observations)
+    actions, _ = teacher.predict(batch)
+    assert actions.shape == (len(batch), 1) and actions.dtype == np.float32
+    assert all(space.contains(a) for a in actions)
+    np.testing.assert_array_equal(actions[7], teacher.predict(batch[7])[0])
+    # far from upright the force saturates at the actuator's bounds
+    far, _ = teacher.predict(np.array([0.0, 1.0, 0.0, 1.0]))
+    np.testing.assert_array_equal(far, np.array([3.0], dtype=np.float32))
+    env.close()
+
+
+@pytest.mark.skipif(mujoco_available(), reason="checks the error without 'mujoco' installed")
+def test_inverted_pendulum_without_mujoco_says_what_to_install() -> None:
+    assert "InvertedPendulum" in available_scripted_teachers()
+    with pytest.raises(gym.error.DependencyNotInstalled, match="mujoco"):
+        scripted_teacher("InvertedPendulum")

@@ -28,7 +28,7 @@ import gymnasium as gym
 #: Environment names whose registered version depends on the gymnasium release.
 #: The first of each name's ids that the installed gymnasium registers is used (the 1.x id
 #: first, then the 0.29 one). MuJoCo ids resolve without MuJoCo installed (making them needs
-#: it).
+#: it: the ``mujoco`` extra, see :func:`mujoco_available`).
 _VERSIONED_IDS: dict[str, tuple[str, ...]] = {
     "LunarLander": ("LunarLander-v3", "LunarLander-v2"),
     "LunarLanderContinuous": ("LunarLanderContinuous-v3", "LunarLanderContinuous-v2"),
@@ -134,6 +134,7 @@ def versions() -> dict[str, str]:
         "torch",
         "numpy",
         "imitation",
+        "mujoco",
     ):
         try:
             out[dist] = metadata.version(dist)
@@ -159,6 +160,19 @@ def imitation_available() -> bool:
     """Whether the optional ``imitation`` package can be imported."""
     try:
         import imitation  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def mujoco_available() -> bool:
+    """Whether the optional ``mujoco`` package (the ``mujoco`` extra) can be imported.
+
+    Without it the MuJoCo ids still resolve (:func:`resolve_env_id`), but making the
+    environments fails.
+    """
+    try:
+        import mujoco  # noqa: F401
     except ImportError:
         return False
     return True

@@ -402,10 +402,7 @@ class LfOAlgorithm(BaseAlgorithm):
         demos = load_demonstrations(demonstrations, observation_space=self.observation_space)
         self.demonstrations = demos
         obs, next_obs = demos.transitions()
-        self._teacher = (
-            th.as_tensor(obs.reshape(len(obs), -1), device=self.device),
-            th.as_tensor(next_obs.reshape(len(obs), -1), device=self.device),
-        )
+        self._teacher = (self._flat(obs), self._flat(next_obs))  # float32 (MuJoCo: float64)
         if not bool(self.policy.obs_norm.fitted):
             self.policy.obs_norm.fit(self._teacher[0])
         self._on_demonstrations_set()
