@@ -9,6 +9,10 @@ trajectories, seeds 0..3) and held-out evaluation episodes (from ``EVAL_SEED``):
    (``--timesteps`` env steps, the defaults otherwise).
 
     python -m benchmarks.bc_loss --envs Pendulum-v1 --seeds 3 --timesteps 50000 --workers 2
+    python -m benchmarks.bc_loss --envs Pendulum-v1 --teacher trained --net-arch 64,64 --skip-sail
+
+``--teacher trained`` clones the committed SAC teacher instead of the scripted one, and
+``--net-arch`` sets pi's hidden widths of the labelled part (default: the paper's 32,32).
 
 Records go to ``benchmarks/results/bc_loss.jsonl`` (resumable); the summary to
 ``benchmarks/results/bc_loss.md``.
@@ -32,8 +36,18 @@ ENVS = ("Pendulum-v1", "MountainCarContinuous-v0")
 LOSSES = ("nll", "mse")
 
 
-def clone_on_true_actions(env_id: str, loss: str, seed: int, n_demos: int, episodes: int) -> dict:
-    """P of pi cloned on the teacher's true actions with ``loss``."""
+def clone_on_true_actions(
+    env_id: str,
+    loss: str,
+    seed: int,
+    n_demos: int,
+    episodes: int,
+    *,
+    teacher_kind: str = "scripted",
+    net_arch: tuple[int, ...] = (32, 32),
+) -> dict:
+    """P of pi (hidden widths ``net_arch``) cloned on the true actions of the teacher of kind
+    ``teacher_kind`` with ``loss``."""
     import gymnasium as gym
     import torch as th
 
@@ -45,11 +59,11 @@ def clone_on_true_actions(env_id: str, loss: str, seed: int, n_demos: int, episo
 
     th.set_num_threads(1)
     th.manual_seed(seed)
-    teacher = load_teacher(env_id, kind="scripted")
+    teacher = load_teacher(env_id, kind=teacher_kind)  # type: ignore[arg-type]
     trajs = collect_trajectories(teacher, env_id, n_demos, seed=0)
     obs = th.as_tensor(np.concatenate([t.obs[:-1] for t in trajs]), dtype=th.float32)
     env = gym.make(resolve_env_id(env_id))
-    pi = LfOPolicy(env.observation_space, env.action_space)
+    pi = LfOPolicy(env.observation_space, env.action_space, net_arch=net_arch)
     pi.obs_norm.fit(obs)
     head = pi.action_head
     acts = head.to_internal(np.concatenate([t.acts for t in trajs]), pi.device)
@@ -68,10 +82,12 @@ def clone_on_true_actions(env_id: str, loss: str, seed: int, n_demos: int, episo
     wall = time.perf_counter() - start
     res = evaluate_performance(pi, env_id, teacher=teacher, n_episodes=episodes)
     return {
-        "key": f"labelled|{loss}|{env_id}|{n_demos}|{seed}",
+        "key": _labelled_key(loss, env_id, n_demos, seed, teacher_kind, net_arch),
         "part": "labelled",
         "variant": loss,
         "env": env_id,
+        "teacher": teacher_kind,
+        "net_arch": list(net_arch),
         "seed": seed,
         "n_demos": n_demos,
         "p": res.performance,
@@ -83,19 +99,32 @@ def clone_on_true_actions(env_id: str, loss: str, seed: int, n_demos: int, episo
     }
 
 
+def _labelled_key(
+    loss: str, env: str, n: int, seed: int, teacher: str, net_arch: tuple[int, ...]
+) -> str:
+    key = f"labelled|{loss}|{env}|{n}|{seed}"
+    if teacher != "scripted" or tuple(net_arch) != (32, 32):
+        key += f"|{teacher}|{'x'.join(map(str, net_arch))}"
+    return key
+
+
 def _table(records: list[dict]) -> list[str]:
     rows = [
-        "| part | bc_loss | env | runs | P mean | P std | P min |",
-        "|---|---|---|---|---|---|---|",
+        "| part | bc_loss | env | teacher | pi widths | runs | P mean | P std | P min |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    groups: dict[tuple[str, str, str], list[float]] = {}
+    groups: dict[tuple[str, str, str, str, str], list[float]] = {}
     for r in records:
         part = r.get("part", "sail")
-        groups.setdefault((part, r["variant"], r["env"]), []).append(r["p"])
-    for (part, variant, env), ps in sorted(groups.items()):
+        arch = r.get("net_arch") or (r.get("kwargs", {}).get("policy_kwargs") or {}).get(
+            "net_arch", [32, 32]
+        )
+        key = (part, r["variant"], r["env"], r.get("teacher", "scripted"), "x".join(map(str, arch)))
+        groups.setdefault(key, []).append(r["p"])
+    for (part, variant, env, teacher, arch), ps in sorted(groups.items()):
         rows.append(
-            f"| {part} | {variant} | {env} | {len(ps)} | {np.mean(ps):.3f} | {np.std(ps):.3f} "
-            f"| {np.min(ps):.3f} |"
+            f"| {part} | {variant} | {env} | {teacher} | {arch} | {len(ps)} | {np.mean(ps):.3f} "
+            f"| {np.std(ps):.3f} | {np.min(ps):.3f} |"
         )
     return rows
 
@@ -111,18 +140,33 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=100, help="held-out episodes")
     parser.add_argument("--workers", type=int, default=1, help="parallel SAIL cells")
     parser.add_argument("--skip-sail", action="store_true", help="only the labelled part")
+    parser.add_argument(
+        "--teacher", default="scripted", choices=["scripted", "trained"], help="teacher kind"
+    )
+    parser.add_argument(
+        "--net-arch", default="32,32", help="pi's hidden widths in the labelled part"
+    )
     parser.add_argument("--out", type=Path, default=RESULTS_DIR / "bc_loss.jsonl")
     args = parser.parse_args(argv)
     envs = [e for e in args.envs.split(",") if e]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
+    arch = tuple(int(w) for w in args.net_arch.split(","))
     for env in envs:
         for loss in LOSSES:
             for seed in range(args.seeds):
-                key = f"labelled|{loss}|{env}|{args.demos}|{seed}"
+                key = _labelled_key(loss, env, args.demos, seed, args.teacher, arch)
                 if key in done:
                     continue
-                record = clone_on_true_actions(env, loss, seed, args.demos, args.episodes)
+                record = clone_on_true_actions(
+                    env,
+                    loss,
+                    seed,
+                    args.demos,
+                    args.episodes,
+                    teacher_kind=args.teacher,
+                    net_arch=arch,
+                )
                 with args.out.open("a") as f:
                     f.write(json.dumps(record) + "\n")
                 print(key, f"P={record['p']:.3f}", flush=True)
@@ -134,7 +178,7 @@ def main(argv: list[str] | None = None) -> None:
                 seed=seed,
                 n_demos=args.demos,
                 timesteps=args.timesteps,
-                teacher="scripted",
+                teacher=args.teacher,
                 variant=loss,
                 kwargs=(("bc_loss", loss),),
                 eval_episodes=args.episodes,

@@ -136,7 +136,15 @@ class _BC:
 
     num_timesteps = 0
 
-    def __init__(self, env: str, full: str, seed: int, n_batches: int = 3000, **kwargs: Any):
+    def __init__(
+        self,
+        env: str,
+        full: str,
+        seed: int,
+        n_batches: int = 3000,
+        net_arch: list[int] | None = None,
+        **kwargs: Any,
+    ):
         import tempfile
 
         import gymnasium as gym
@@ -148,6 +156,15 @@ class _BC:
         self._logdir = tempfile.TemporaryDirectory(prefix="sail_sb3_bc_")
         e = gym.make(resolve_env_id(env))
         self.n_batches = int(n_batches)
+        if net_arch is not None:  # imitation's FeedForward32Policy, another width
+            from stable_baselines3.common.policies import ActorCriticPolicy
+
+            kwargs["policy"] = ActorCriticPolicy(
+                e.observation_space,
+                e.action_space,
+                lr_schedule=lambda _: torch.finfo(torch.float32).max,  # BC's own optimiser
+                net_arch=list(net_arch),
+            )
         self.trainer = bc.BC(
             observation_space=e.observation_space,
             action_space=e.action_space,

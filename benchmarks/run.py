@@ -31,11 +31,12 @@ Profiles:
   30k env steps (60k on LunarLander), GAIL/GAIfO the same (equal-budget) and 80k (120k)
   (own-budget).
 * ``continuous``: Box actions (issue "Continuous actions"): Pendulum-v1,
-  MountainCarContinuous-v0 and LunarLanderContinuous, 5 seeds, 100 held-out episodes; 4 teacher
+  MountainCarContinuous-v0, LunarLanderContinuous and InvertedPendulum (``mujoco`` extra),
+  5 seeds, 100 held-out episodes; 4 teacher
   trajectories for every algorithm and 25 more for SAIL and BC; SAIL/IUPE 100k env steps,
   GAIL/GAIfO the same (equal-budget) and 5x that (``5x-budget``: still far below imitation's
   own 1-10 M steps, so never called their own), with rl-zoo3's Pendulum PPO settings as their
-  generator. About 6.8 hours on 2 workers (``CONTINUOUS_ESTIMATE``): run subsets with
+  generator. About 9 hours on 2 workers (``CONTINUOUS_ESTIMATE``): run subsets with
   ``--algos``/``--seeds``; the file resumes.
 """
 
@@ -56,9 +57,14 @@ from sail_sb3.teachers import auto_teacher_kind
 ALGOS = ("sail", "iupe", "bco", "gaifo", "bc", "gail")
 NEEDS_IMITATION = ("gaifo", "bc", "gail")
 ENVS = ("CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander")
-#: Continuous-control environments of the ``continuous`` profile (Box2D and classic control;
-#: MuJoCo's InvertedPendulum, Hopper and HalfCheetah need the ``mujoco`` extra).
-CONTINUOUS_ENVS = ("Pendulum-v1", "MountainCarContinuous-v0", "LunarLanderContinuous")
+#: Continuous-control environments of the ``continuous`` profile: classic control, Box2D and
+#: MuJoCo's InvertedPendulum (the ``mujoco`` extra; Hopper and HalfCheetah have no teacher yet).
+CONTINUOUS_ENVS = (
+    "Pendulum-v1",
+    "MountainCarContinuous-v0",
+    "LunarLanderContinuous",
+    "InvertedPendulum",
+)
 #: ``|A|`` of BCO's random phase ``|A| x bco_random_per_action``: the number of actions of a
 #: Discrete space, the number of dimensions of a Box (as ``LfOAlgorithm``'s default).
 N_ACTIONS = {
@@ -69,6 +75,7 @@ N_ACTIONS = {
     "Pendulum-v1": 1,
     "MountainCarContinuous-v0": 1,
     "LunarLanderContinuous": 2,
+    "InvertedPendulum": 1,
 }
 
 
@@ -193,6 +200,12 @@ PROFILES: dict[str, Profile] = {
 #: while other jobs shared the cores), see benchmarks/README.md.
 PAPER_ESTIMATE = "144 cells, about 95 minutes with --workers 2 (measured: ~99)"
 
+#: pi's width for continuous control: the paper's 2 x 32 (chosen for discrete actions) cannot
+#: clone the SAC Pendulum teacher even from its true actions (4 trajectories: P 0.84), 2 x 64
+#: can (P 0.995); measured with `python -m benchmarks.bc_loss` style cloning, see
+#: benchmarks/results/grid-continuous-net32.jsonl for SAIL with 2 x 32 (Pendulum P 0.80).
+CONTINUOUS_LFO: dict[str, Any] = {"policy_kwargs": {"net_arch": [64, 64]}}
+
 PROFILES["continuous"] = Profile(
     envs=CONTINUOUS_ENVS,
     algos=ALGOS,
@@ -206,7 +219,14 @@ PROFILES["continuous"] = Profile(
     adversarial_budget={env: 500_000 for env in CONTINUOUS_ENVS},
     adversarial_label="5x-budget",
     bco_random_per_action=5000,
-    kwargs={"bc": {"n_batches": 3000}, "gaifo": ZOO_PPO_PENDULUM, "gail": ZOO_PPO_PENDULUM},
+    kwargs={
+        "sail": dict(CONTINUOUS_LFO),
+        "iupe": dict(CONTINUOUS_LFO),
+        "bco": dict(CONTINUOUS_LFO),
+        "bc": {"n_batches": 3000, "net_arch": [64, 64]},  # the same width as pi's
+        "gaifo": ZOO_PPO_PENDULUM,
+        "gail": ZOO_PPO_PENDULUM,
+    },
     eval_episodes=100,
     curve_freq=10_000,
     curve_episodes=10,
@@ -216,10 +236,10 @@ PROFILES["continuous"] = Profile(
 #: machine: SAIL / IUPE at 100k env steps ~300 s of training per cell plus ~60 s of curve and
 #: final evaluation (Pendulum's episodes are always 200 steps); BCO and BC under 60 s; PPO as
 #: GAIL/GAIfO generator ~1.5 ms per env step, i.e. ~150 s at the equal budget and ~750 s at 5x,
-#: plus ~60 s of evaluation. 3 envs x 5 seeds: SAIL 30 cells ~10,800 s, IUPE 15 ~5,400 s,
-#: BCO + BC 45 ~2,000 s, GAIL and GAIfO 60 cells ~30,600 s: about 49,000 core-seconds, ~6.8
+#: plus ~60 s of evaluation. 4 envs x 5 seeds: SAIL 40 cells ~14,400 s, IUPE 20 ~7,200 s,
+#: BCO + BC 60 ~2,700 s, GAIL and GAIfO 80 cells ~40,800 s: about 65,000 core-seconds, ~9
 #: hours on 2 workers.
-CONTINUOUS_ESTIMATE = "150 cells, about 6.8 hours with --workers 2"
+CONTINUOUS_ESTIMATE = "200 cells, about 9 hours with --workers 2"
 
 
 def _csv(text: str) -> list[str]:
