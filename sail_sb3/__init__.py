@@ -8,7 +8,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from sail_sb3.stack import check_installed_stack
 from sail_sb3.version import __version__
+
+check_installed_stack()  # a clear error for gymnasium 0.29 with numpy 2, before anything breaks
 
 if TYPE_CHECKING:
     from sail_sb3.bco import BCO

@@ -236,6 +236,12 @@ def test_api_reference_documents_every_public_object(site: Path) -> None:
             "sail_sb3.evaluation.performance",
         ],
         "api/compat": ["sail_sb3.common.compat.resolve_env_id"],
+        "api/actions": [
+            "sail_sb3.common.actions.ActionHead",
+            "sail_sb3.common.actions.CategoricalHead",
+            "sail_sb3.common.actions.GaussianHead",
+            "sail_sb3.common.actions.make_action_head",
+        ],
     }
     for page, ids in expected.items():
         html = (site / page / "index.html").read_text(encoding="utf-8")
