@@ -3,7 +3,7 @@
 Usage::
 
     OMP_NUM_THREADS=1 python -m benchmarks.train_teachers [--envs CartPole-v1 ...] \
-        [--out benchmarks/teachers] [--seed 0] [--episodes 100]
+        [--out sail_sb3/data/teachers] [--seed 0] [--episodes 100]
 
 For each environment: trains its :data:`sail_sb3.teachers.TEACHER_CONFIGS` recipe (saving
 ``<out>/<canonical name>.zip``), evaluates the trained teacher, the scripted teacher (when one
@@ -194,7 +194,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         default=_default_envs(),
         help="environments (default: every env with a band, MuJoCo's where mujoco is installed)",
     )
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/teachers"))
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("sail_sb3/data/teachers"),
+        help="where the zips and results.json go (default: the package's shipped teachers)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument(

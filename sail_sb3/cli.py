@@ -116,7 +116,7 @@ def _teacher_parent() -> argparse.ArgumentParser:
         choices=("auto", "trained", "scripted"),
         default="auto",
         help="teacher kind: 'trained' loads the SB3 zip from the cache directory (then the "
-        "repository's benchmarks/teachers/), 'scripted' uses the hand-written controller, "
+        "teachers shipped with the package), 'scripted' uses the hand-written controller, "
         "'auto' the trained one if found, else the scripted one",
     )
     parent.add_argument(

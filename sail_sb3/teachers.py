@@ -11,9 +11,9 @@ Two kinds of teacher are available:
   action space's shape.
 * **trained**: Stable-Baselines3 agents trained with rl-zoo3's published hyper-parameters
   (:data:`TEACHER_CONFIGS`, :func:`train_teacher`; PPO, DQN or SAC). Trained zips are looked
-  up in the cache directory (:func:`teacher_cache_dir`) and then in the repository's
-  committed ``benchmarks/teachers/`` folder, and loaded with the class of their own algorithm
-  (:func:`teacher_algorithm`).
+  up in the cache directory (:func:`teacher_cache_dir`) and then among the teachers shipped
+  with the package (``sail_sb3/data/teachers``, package data: in the wheel too), and loaded
+  with the class of their own algorithm (:func:`teacher_algorithm`).
 
 Saved zips load on both supported stacks (gymnasium 0.29 / SB3 2.2 and gymnasium 1.x / SB3
 2.9) whichever stack saved them: :func:`load_sb3_teacher` replaces every pickled object that
@@ -24,6 +24,7 @@ ones.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import types
 import warnings
@@ -34,7 +35,6 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 
-import sail_sb3
 from sail_sb3.common.compat import canonical_env_name, make_env, resolve_env_id
 from sail_sb3.common.zoo import PPO_CARTPOLE, LinearSchedule
 
@@ -692,15 +692,34 @@ def teacher_cache_dir(cache_dir: str | os.PathLike[str] | None = None) -> Path:
     return Path.home() / ".cache" / "sail_sb3" / "teachers"
 
 
+#: The trained teachers shipped with the package (package data, in the wheel too).
+SHIPPED_TEACHER_DIR = Path(__file__).resolve().parent / "data" / "teachers"
+
+
+def shipped_trained_teachers() -> set[str]:
+    """Canonical names of the envs whose trained teacher ships with the package (those that
+    reached their band, as the shipped ``results.json`` records)."""
+    path = SHIPPED_TEACHER_DIR / "results.json"
+    try:
+        envs = json.loads(path.read_text(encoding="utf-8")).get("envs", {})
+    except (OSError, ValueError):
+        return set()
+    return {
+        name
+        for name, entry in envs.items()
+        if isinstance(entry.get("trained"), dict) and entry["trained"].get("passed")
+    }
+
+
 def committed_teacher_dir() -> Path | None:
-    """The repository's committed ``benchmarks/teachers/`` directory, if present.
+    """The directory of the trained teachers shipped with ``sail_sb3`` (``sail_sb3/data/teachers``).
+
+    It is package data: an installed wheel has it as well as a checkout.
 
     Returns:
-        The directory next to the ``sail_sb3`` package (an editable or source checkout), or
-        ``None`` when it does not exist (e.g. an installed wheel).
+        :data:`SHIPPED_TEACHER_DIR`, or ``None`` if it is missing (a broken install).
     """
-    path = Path(sail_sb3.__file__).resolve().parents[1] / "benchmarks" / "teachers"
-    return path if path.is_dir() else None
+    return SHIPPED_TEACHER_DIR if SHIPPED_TEACHER_DIR.is_dir() else None
 
 
 def teacher_path(env_id: str, cache_dir: str | os.PathLike[str] | None = None) -> Path:
@@ -873,10 +892,11 @@ def load_teacher(
 
     Args:
         env_id: environment id or bare name.
-        kind: ``"trained"`` looks for ``<canonical name>.zip`` in the cache directory, then in
-            the repository's committed ``benchmarks/teachers/``; ``"scripted"`` returns
-            :func:`scripted_teacher`; ``"auto"`` returns the trained teacher if found, else the
-            scripted one.
+        kind: ``"trained"`` looks for ``<canonical name>.zip`` in the cache directory, then
+            among the teachers shipped with the package (``sail_sb3/data/teachers``);
+            ``"scripted"`` returns :func:`scripted_teacher`; ``"auto"`` returns the trained
+            teacher if found, else the scripted one with a warning (P is then measured against
+            another teacher).
         cache_dir: cache directory (see :func:`teacher_cache_dir`).
         train_if_missing: with ``kind="trained"`` or ``"auto"``, train (and cache) the teacher
             when no zip is found instead of failing / falling back.
@@ -902,10 +922,21 @@ def load_teacher(
     if train_if_missing and name in TEACHER_CONFIGS:
         return train_teacher(env_id, cache_dir=cache_dir)
     if kind == "auto" and name in _SCRIPTED:
+        if name in shipped_trained_teachers():  # one should be here: say what happens instead
+            warnings.warn(
+                f"no trained teacher for {env_id!r} (searched: "
+                f"{', '.join(str(c) for c in candidates)}): using the scripted one. Pass "
+                "kind='scripted' to ask for it, or train one with `sail-sb3 teacher --env "
+                f"{name} --kind trained --train`",
+                UserWarning,
+                stacklevel=2,
+            )
         return scripted_teacher(env_id)
     searched = ", ".join(str(c) for c in candidates)
-    raise FileNotFoundError(
-        f"no trained teacher for {env_id!r}; searched: {searched}. Train one with "
-        f"`python -m benchmarks.train_teachers --envs {name} --out {candidates[0].parent}` or "
-        f"`sail_sb3.teachers.train_teacher({name!r})`, or pass train_if_missing=True."
+    how = (
+        f"train one with `sail-sb3 teacher --env {name} --kind trained --train` (or "
+        f"load_teacher({name!r}, train_if_missing=True))"
+        if name in TEACHER_CONFIGS
+        else "no training recipe ships for it: pass kind='scripted' if there is a scripted one"
     )
+    raise FileNotFoundError(f"no trained teacher for {env_id!r}; searched: {searched}; {how}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -158,14 +159,19 @@ def test_load_missing_trained_teacher_names_paths(
     with pytest.raises(FileNotFoundError) as info:
         load_teacher("InvertedPendulum", kind="trained")  # no recipe, no zip
     assert str(tmp_path / "InvertedPendulum.zip") in str(info.value)
-    assert "benchmarks.train_teachers" in str(info.value)
+    assert "no training recipe" in str(info.value) and "benchmarks" not in str(info.value)
 
-    # Without the committed zips, even a teacher with a recipe is missing.
+    # Without the shipped zips, even a teacher with a recipe is missing; the message names
+    # only what an installed package has (the CLI's flag, the Python argument).
     monkeypatch.setattr("sail_sb3.teachers.committed_teacher_dir", lambda: None)
-    with pytest.raises(FileNotFoundError, match="CartPole-v1.zip"):
+    with pytest.raises(FileNotFoundError, match="CartPole-v1.zip") as info:
         load_teacher("CartPole-v1", kind="trained", cache_dir=tmp_path)
-    # "auto" falls back on the scripted teacher.
-    assert isinstance(load_teacher("CartPole-v1", cache_dir=tmp_path), ScriptedTeacher)
+    assert "sail-sb3 teacher --env CartPole-v1 --kind trained --train" in str(info.value)
+    assert "train_if_missing=True" in str(info.value) and "benchmarks" not in str(info.value)
+    # "auto" falls back on the scripted teacher, and says so: a trained one should ship.
+    with pytest.warns(UserWarning, match="using the scripted one"):
+        teacher = load_teacher("CartPole-v1", cache_dir=tmp_path)
+    assert isinstance(teacher, ScriptedTeacher)
     assert isinstance(load_teacher("CartPole-v1", kind="scripted"), ScriptedTeacher)
     with pytest.raises(ValueError, match="kind"):
         load_teacher("CartPole-v1", kind="best")  # type: ignore[arg-type]
@@ -187,7 +193,7 @@ def test_committed_trained_teacher_in_band(name: str) -> None:
     directory = committed_teacher_dir()
     path = None if directory is None else directory / f"{name}.zip"
     if path is None or not path.is_file():
-        pytest.skip(f"no committed trained teacher {name}.zip under benchmarks/teachers/")
+        pytest.skip(f"no committed trained teacher {name}.zip shipped in sail_sb3/data/teachers/")
     model = load_sb3_teacher(path, name)
     result = evaluate(model, name, n_episodes=N_EPISODES, n_envs=N_ENVS)
     assert result.mean_return >= TEACHER_BANDS[name], result.mean_return
@@ -301,7 +307,9 @@ def test_new_envs_have_teachers_through_load_teacher(
         assert isinstance(load_teacher(name), SAC if committed else ScriptedTeacher)
     monkeypatch.setattr("sail_sb3.teachers.committed_teacher_dir", lambda: None)
     for name in CONTINUOUS_ENVS:
-        assert isinstance(load_teacher(name), ScriptedTeacher)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the fallback warns where a trained one ships
+            assert isinstance(load_teacher(name), ScriptedTeacher)
 
 
 def test_cli_teacher_runs_a_continuous_scripted_teacher(
@@ -365,7 +373,7 @@ def test_committed_zips_load_with_their_algorithm(name: str, algo: str) -> None:
     directory = committed_teacher_dir()
     path = None if directory is None else directory / f"{name}.zip"
     if path is None or not path.is_file():
-        pytest.skip(f"no committed trained teacher {name}.zip under benchmarks/teachers/")
+        pytest.skip(f"no committed trained teacher {name}.zip shipped in sail_sb3/data/teachers/")
     assert teacher_algorithm(path, name) == algo
     assert type(load_sb3_teacher(path, name)).__name__ == algo
 

@@ -10,7 +10,7 @@ from sail_sb3.teachers import load_teacher
 N_DEMOS, TIMESTEPS, N_EVAL = 2, 1_500, 3
 SMALL = dict(n_random_steps=500, n_steps=500, idm_gradient_steps=20, policy_gradient_steps=20)
 
-teacher = load_teacher("CartPole-v1")  # the committed PPO teacher (scripted one as fallback)
+teacher = load_teacher("CartPole-v1")  # the PPO teacher shipped in the package
 demos = collect_trajectories(teacher, "CartPole-v1", N_DEMOS)  # teacher actions never read
 
 model = SAIL("MlpPolicy", "CartPole-v1", demonstrations=demos, seed=0, verbose=0, **SMALL)
