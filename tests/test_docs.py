@@ -347,3 +347,16 @@ def test_browser_renders_page(name: str, server: str, tmp_path: Path) -> None:
     assert proc.returncode == 0 and shot.is_file() and shot.stat().st_size > 10_000, proc.stderr[
         -2000:
     ]
+
+
+@requires_mkdocs
+def test_can_i_use_tables_draw_their_marks(site: Path) -> None:
+    """The support marks are inline SVG icons: the theme loads no emoji font (font: false), so
+    a Unicode ❌ / ✔️ would render as an empty box, and a CDN image would need the network."""
+    for name in ("sail", "bco", "iupe", "gaifo"):
+        html = (site / "algorithms" / name / "index.html").read_text(encoding="utf-8")
+        table = html[html.index('id="can-i-use') :]
+        table = table[: table.index("</table>")]
+        assert "❌" not in table and "✔" not in table and "✅" not in table, name
+        assert table.count("<svg") >= 10, name  # one mark per (space, observation/action)
+        assert "cdn.jsdelivr" not in html, name
