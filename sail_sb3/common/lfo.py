@@ -135,7 +135,9 @@ class LfOAlgorithm(BaseAlgorithm):
         verbose: 0 silent, 1 training info.
         seed: seed of every random source (numpy, torch, environments, sampling).
         device: torch device (``"auto"``, ``"cpu"``, ``"cuda"``).
-        _init_setup_model: build the networks at construction (SB3 convention).
+        **unexpected: ``_init_setup_model=False``, passed by SB3's ``load`` (networks built
+            later); any other keyword is a ``TypeError`` naming the class and, for imitation's
+            BC/GAIL arguments, what to write instead.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LfOPolicy}
@@ -172,9 +174,10 @@ class LfOAlgorithm(BaseAlgorithm):
         verbose: int = 0,
         seed: int | None = None,
         device: th.device | str = "auto",
-        _init_setup_model: bool = True,
         **unexpected: Any,
     ) -> None:
+        # SB3's load() builds the networks after restoring the attributes (private, unlisted).
+        init_setup_model = bool(unexpected.pop("_init_setup_model", True))
         if unexpected:
             raise self._unexpected_arguments(unexpected)
         if isinstance(policy, str) and policy not in self.policy_aliases:
@@ -225,7 +228,7 @@ class LfOAlgorithm(BaseAlgorithm):
         self.idm_input = idm_input
         self._iteration = 0
         self.demonstrations: StateDemonstrations | None = None
-        if _init_setup_model:
+        if init_setup_model:
             self._setup_model()
         if demonstrations is not None:
             self.set_demonstrations(demonstrations)

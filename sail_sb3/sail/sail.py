@@ -119,7 +119,6 @@ class SAIL(LfOAlgorithm):
         disc_batch_size: int = 8,
         disc_seq_len: int = 32,
         disc_gradient_steps: int = 10,
-        _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
         if generator_action is not None and not isinstance(generator_action, str):
@@ -153,7 +152,6 @@ class SAIL(LfOAlgorithm):
             demonstrations,
             learning_rate=learning_rate,
             idm_learning_rate=idm_learning_rate,
-            _init_setup_model=_init_setup_model,
             **kwargs,
         )
 
