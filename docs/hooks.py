@@ -1,9 +1,10 @@
 """mkdocs hooks of the documentation site (registered in ``mkdocs.yml``).
 
-* Benchmark tables: a page line ``<!-- benchmark-tables: GLOB -->`` becomes one
-  ``pymdownx.snippets`` include per file matching ``GLOB`` (relative to the repository root,
-  sorted), each under a heading named after the file, so the tables the benchmark scripts write
-  are shown verbatim, never copied by hand. When no file matches (the benchmark has not been run
+* Benchmark tables: a page line ``<!-- benchmark-tables: GLOB -->`` becomes the content of
+  every file matching ``GLOB`` (relative to the repository root, sorted), each under a heading
+  named after the file, so the tables the benchmark scripts write are shown verbatim, never
+  copied by hand; their own headings are moved below that one (:func:`demote_headings`), so
+  the page keeps one title and a whole table of contents. When no file matches (the benchmark has not been run
   in this checkout), a note saying how to produce them is shown instead.
 * Benchmark plots: the PNGs of ``benchmarks/results`` are published beside the
   Benchmarks page (see :func:`on_files`).
@@ -37,8 +38,24 @@ def _tables(match: re.Match[str]) -> str:
     parts = []
     for f in files:
         rel = f.relative_to(ROOT).as_posix()
-        parts.append(f'#### `{rel}`\n\n--8<-- "{rel}"\n')
+        parts.append(f"#### `{rel}`\n\n{demote_headings(f.read_text(encoding='utf-8'))}\n")
     return "\n".join(parts)
+
+
+_HEADING = re.compile(r"^(#{1,6})(\s)")
+
+
+def demote_headings(text: str, below: int = 4) -> str:
+    """``text`` with every Markdown heading (outside code fences) moved below level ``below``,
+    so an included file's own ``# Title`` does not become a page title of its own."""
+    out, fenced = [], False
+    for line in text.splitlines():
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+        elif not fenced:
+            line = _HEADING.sub(lambda m: "#" * min(6, len(m[1]) + below) + m[2], line)
+        out.append(line)
+    return "\n".join(out)
 
 
 def on_page_markdown(markdown: str, **kwargs: Any) -> str:

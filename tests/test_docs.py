@@ -160,8 +160,12 @@ def test_benchmark_tables_hook(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
     (tmp_path / "results").mkdir()
     (tmp_path / "results" / "b.md").write_text("| x |\n|---|\n| 1 |\n")
     (tmp_path / "results" / "a.md").write_text("| y |\n|---|\n| 2 |\n")
+    (tmp_path / "results" / "c.md").write_text("# Title\n\n## Part\n\n```bash\n# comment\n```\n")
     out = hooks.on_page_markdown(marker)  # type: ignore[attr-defined]
-    assert out.index('--8<-- "results/a.md"') < out.index('--8<-- "results/b.md"')
+    assert out.index("#### `results/a.md`") < out.index("#### `results/b.md`")
+    assert "| 2 |" in out and "| 1 |" in out  # the tables themselves, verbatim
+    # an included file's headings go below the file's own heading; code stays as it is
+    assert "\n##### Title\n" in out and "\n###### Part\n" in out and "\n# comment\n" in out
 
 
 def test_sphinx_roles_hook() -> None:
@@ -360,3 +364,11 @@ def test_can_i_use_tables_draw_their_marks(site: Path) -> None:
         assert "❌" not in table and "✔" not in table and "✅" not in table, name
         assert table.count("<svg") >= 10, name  # one mark per (space, observation/action)
         assert "cdn.jsdelivr" not in html, name
+
+
+@requires_mkdocs
+def test_benchmarks_page_has_one_title_and_a_whole_table_of_contents(site: Path) -> None:
+    html = (site / "benchmarks" / "index.html").read_text(encoding="utf-8")
+    assert html.count("<h1") == 1
+    for section in ("#teachers", "#results", "#how-to-replicate", "#hardware-and-versions"):
+        assert f'href="{section}"' in html, section
