@@ -4,8 +4,8 @@
   every file matching ``GLOB`` (relative to the repository root, sorted), each under a heading
   named after the file, so the tables the benchmark scripts write are shown verbatim, never
   copied by hand; their own headings are moved below that one (:func:`demote_headings`), so
-  the page keeps one title and a whole table of contents. When no file matches (the benchmark has not been run
-  in this checkout), a note saying how to produce them is shown instead.
+  the page keeps one title and a whole table of contents. When no file matches (the benchmark
+  has not been run in this checkout), a note saying how to produce them is shown instead.
 * Benchmark plots: the PNGs of ``benchmarks/results`` are published beside the
   Benchmarks page (see :func:`on_files`).
 * Sphinx roles: the package's docstrings are Google style with Sphinx cross-reference roles
