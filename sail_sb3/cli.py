@@ -1,13 +1,16 @@
-"""The ``sail-sb3`` command line: teachers, demonstrations and evaluation.
+"""The ``sail-sb3`` command line: teachers, demonstrations, training and evaluation.
 
-Commands::
-
-    sail-sb3 teacher  --env ENV [--kind auto|trained|scripted] [--train] [--cache-dir DIR]
-                      [--episodes 100] [--seed S] [--timesteps N]
-    sail-sb3 collect  --env ENV --n N --out PATH [--kind ...] [--format auto|npz|imitation]
-                      [--seed 0] [--cache-dir DIR]
-    sail-sb3 evaluate --env ENV (--model PATH.zip [--algo NAME] | --teacher) [--kind ...]
-                      [--cache-dir DIR] [--episodes 100] [--json OUT]
+```text
+sail-sb3 teacher  --env ENV [--kind auto|trained|scripted] [--train] [--cache-dir DIR]
+                  [--episodes 100] [--seed S] [--timesteps N]
+sail-sb3 collect  --env ENV --n N --out PATH [--kind ...] [--format auto|npz|imitation]
+                  [--seed 0] [--cache-dir DIR]
+sail-sb3 train    --env ENV --demos PATH --timesteps N --out MODEL [--algo sail|bco|iupe]
+                  [--seed 0] [--n-envs 1] [--kwargs JSON] [--verbose 0]
+sail-sb3 evaluate --env ENV (--model PATH.zip [--algo NAME] | --teacher) [--kind ...]
+                  [--cache-dir DIR] [--episodes 100] [--json OUT]
+sail-sb3 --version
+```
 
 User errors (a missing file, an unknown environment, a bad value) print one line to stderr and
 exit with code 2, without a traceback. Heavy modules (torch, the teachers, SB3) are imported
@@ -317,8 +320,8 @@ def known_algorithms() -> dict[str, type[Any]]:
     """Algorithm classes ``evaluate --algo`` can load, by lower-case name.
 
     Returns:
-        ``ppo``, ``dqn``, ``a2c``, ``sac`` and ``td3`` from Stable-Baselines3, plus
-        ``sail_sb3``'s ``sail``, ``bco`` and ``iupe``.
+        The classes by lower-case name: ``ppo``, ``dqn``, ``a2c``, ``sac`` and ``td3`` from
+            Stable-Baselines3, ``sail``, ``bco`` and ``iupe`` from ``sail_sb3``.
     """
     from stable_baselines3 import A2C, DQN, PPO, SAC, TD3
 

@@ -372,3 +372,11 @@ def test_benchmarks_page_has_one_title_and_a_whole_table_of_contents(site: Path)
     assert html.count("<h1") == 1
     for section in ("#teachers", "#results", "#how-to-replicate", "#hardware-and-versions"):
         assert f'href="{section}"' in html, section
+
+
+@requires_mkdocs
+def test_command_line_page_lists_every_command(site: Path) -> None:
+    html = (site / "api" / "cli" / "index.html").read_text(encoding="utf-8")
+    assert "Commands::" not in html  # an rST literal-block marker, not Markdown
+    for command in ("teacher", "collect", "train", "evaluate", "--version"):
+        assert f"sail-sb3 {command}" in html, command
