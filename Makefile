@@ -6,7 +6,7 @@ EXTRAS_compat := dev,box2d,contrib,imitation,mujoco
 EXTRAS_latest := dev,box2d,contrib,docs,mujoco
 PYTEST_ARGS ?=
 
-.PHONY: demo test test-compat test-latest lint docs docs-serve clean
+.PHONY: demo test test-compat test-latest test-install lint docs docs-serve clean
 
 .venv-%/.installed: pyproject.toml requirements/%.txt .ci/torch_spec.py
 	$(PYTHON) -m venv .venv-$*
@@ -29,6 +29,10 @@ test-compat: .venv-compat/.installed
 test-latest: .venv-latest/.installed
 	@echo "== tests on the latest stack =="
 	.venv-latest/bin/python -m pytest -q -p no:cacheprovider $(PYTEST_ARGS)
+
+## test-install: the wheel in a fresh venv per documented install line, README's Usage in each
+test-install:
+	PYTHON=$(PYTHON) bash .ci/test_install.sh
 
 lint: .venv-latest/.installed
 	.venv-latest/bin/ruff check sail_sb3 tests benchmarks

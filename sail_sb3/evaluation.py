@@ -107,11 +107,16 @@ class EpisodeSeeds(gym.Wrapper):
 
 def make_eval_env(env_id: str, n_envs: int = 1, seed: int = EVAL_SEED) -> VecEnv:
     """A ``DummyVecEnv`` whose sub-env ``j`` resets with seeds ``seed + j``, ``seed + j + n_envs``,
-    ... so with one env, episode ``i`` is seeded ``seed + i``."""
+    ... so with one env, episode ``i`` is seeded ``seed + i``.
+
+    Each sub-env is wrapped in SB3's ``Monitor`` (outermost), so ``evaluate_policy`` and
+    ``EvalCallback`` read the true episode returns and lengths."""
+    from stable_baselines3.common.monitor import Monitor
+
     env_id = resolve_env_id(env_id)
 
     def make(j: int) -> Any:
-        return lambda: EpisodeSeeds(gym.make(env_id), seed + j, n_envs)
+        return lambda: Monitor(EpisodeSeeds(gym.make(env_id), seed + j, n_envs))
 
     return DummyVecEnv([make(j) for j in range(n_envs)])
 
