@@ -341,6 +341,15 @@ def _mean_curve(rs: list[dict[str, Any]], field: str) -> tuple[np.ndarray, np.nd
     return x, y
 
 
+def _colours(groups: dict[tuple[str, str, str, int], list[dict]]) -> dict[str, Any]:
+    """One colour per (algorithm, variant) label, the same in every plot of the report."""
+    import matplotlib
+
+    labels = sorted({_label(a, v) for (a, v, _, _) in groups})
+    cycle = matplotlib.colormaps["tab10"]
+    return {label: cycle(i % 10) for i, label in enumerate(labels)}
+
+
 def plots(records: list[dict[str, Any]], out_dir: Path, n: int | None) -> list[Path]:
     """P against env steps per env (all algorithms); D accuracy / G loss where recorded."""
     import matplotlib
@@ -350,6 +359,7 @@ def plots(records: list[dict[str, Any]], out_dir: Path, n: int | None) -> list[P
 
     written: list[Path] = []
     groups = _groups(records)
+    colour = _colours(groups)
     for e in _envs(records):
         fig, ax = plt.subplots(figsize=(7, 4.5))
         for (algo, variant, env, m), rs in sorted(groups.items()):
@@ -358,16 +368,18 @@ def plots(records: list[dict[str, Any]], out_dir: Path, n: int | None) -> list[P
             x, y = _mean_curve(rs, "p")
             final_x = _mean([r["env_steps"] for r in rs])
             final_y = _mean([r["p"] for r in rs])
+            label = _label(algo, variant)
             if algo == "bc":  # no env steps: its final P as a horizontal line
-                ax.axhline(final_y, ls="--", lw=1, label=f"{_label(algo, variant)} (final)")
+                ax.axhline(final_y, ls="--", lw=1, color=colour[label], label=f"{label} (final)")
                 continue
-            (line,) = ax.plot(
+            ax.plot(
                 np.append(x, final_x),
                 np.append(y, final_y),
                 marker=".",
-                label=_label(algo, variant),
+                color=colour[label],
+                label=label,
             )
-            ax.plot([final_x], [final_y], marker="*", ms=10, color=line.get_color())
+            ax.plot([final_x], [final_y], marker="*", ms=10, color=colour[label])
         ax.axhline(1.0, color="grey", lw=0.5)
         ax.axhline(0.0, color="grey", lw=0.5)
         ax.set_xlabel("env steps")
@@ -393,14 +405,17 @@ def plots(records: list[dict[str, Any]], out_dir: Path, n: int | None) -> list[P
                 if len(x):
                     series.append((field, _label(algo, variant), x, y))
         if series:
-            fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+            fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
             for field, label, x, y in series:
                 axes[0 if field == "discriminator_accuracy" else 1].plot(
-                    x, y, marker=".", label=label
+                    x, y, marker=".", color=colour[label], label=label
                 )
-            axes[0].set_title(f"{e}: discriminator accuracy")
+            axes[0].set_title(f"{e}: discriminator accuracy", fontsize=10)
             axes[0].axhline(0.5, color="grey", lw=0.5)
-            axes[1].set_title(f"{e}: generator loss (SAIL: G's MSE; GAIL/GAIfO: PPO loss)")
+            # two lines, so the title fits its axes
+            axes[1].set_title(
+                f"{e}: generator loss\n(SAIL: G's MSE; GAIL/GAIfO: PPO loss)", fontsize=10
+            )
             for a in axes:
                 a.set_xlabel("env steps")
                 a.legend(fontsize=7)

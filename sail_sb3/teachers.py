@@ -750,7 +750,8 @@ def train_teacher(
         env_id: environment id or bare name.
         seed: seed of the algorithm and of the training environments (training seeds are far
             below :data:`sail_sb3.evaluation.EVAL_SEED`).
-        total_timesteps: training steps; the recipe's ``n_timesteps`` when omitted.
+        total_timesteps: training steps; the recipe's ``n_timesteps`` when omitted. On-policy
+            algorithms (PPO, A2C) round it up to whole rollouts of ``n_envs x n_steps``.
         cache_dir: where to save the zip (see :func:`teacher_cache_dir`).
         verbose: SB3 verbosity.
         progress_bar: show SB3's progress bar (needs ``tqdm`` and ``rich``).
@@ -768,6 +769,11 @@ def train_teacher(
     venv = make_vec_env(resolve_env_id(env_id), n_envs=config.n_envs, seed=seed)
     model = algo_cls("MlpPolicy", venv, seed=seed, verbose=verbose, **config.hyperparams)
     steps = config.n_timesteps if total_timesteps is None else int(total_timesteps)
+    # On-policy algorithms collect whole rollouts of n_envs x n_steps: train for the budget
+    # rounded up to them, so the progress bar ends at its own total (not 20,224 / 20,000).
+    rollout = int(getattr(model, "n_steps", 0) or 0) * config.n_envs
+    if rollout:
+        steps = -(-steps // rollout) * rollout
     model.learn(total_timesteps=steps, progress_bar=progress_bar)
     path = teacher_path(name, cache_dir)
     path.parent.mkdir(parents=True, exist_ok=True)

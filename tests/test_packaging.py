@@ -15,17 +15,52 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture(scope="module")
-def wheel_names(tmp_path_factory: pytest.TempPathFactory) -> set[str]:
-    out = tmp_path_factory.mktemp("wheel")
+def dist(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``python -m build``: an sdist and a wheel of this checkout."""
+    out = tmp_path_factory.mktemp("dist")
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation",
-         "-q", "-w", str(out)],
+        [sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(ROOT)],
         check=True,
         capture_output=True,
-    )  # fmt: skip
-    (wheel,) = out.glob("sail_sb3-*.whl")
+    )
+    return out
+
+
+@pytest.fixture(scope="module")
+def wheel_names(dist: Path) -> set[str]:
+    (wheel,) = dist.glob("sail_sb3-*.whl")
     with zipfile.ZipFile(wheel) as archive:
         return set(archive.namelist())
+
+
+def test_twine_check_passes(dist: Path) -> None:
+    files = sorted(str(p) for p in dist.iterdir())
+    assert any(f.endswith(".tar.gz") for f in files) and any(f.endswith(".whl") for f in files)
+    proc = subprocess.run(
+        [sys.executable, "-m", "twine", "check", "--strict", *files],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_metadata_has_an_spdx_license(wheel_names: set[str], dist: Path) -> None:
+    (wheel,) = dist.glob("sail_sb3-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        (meta,) = [n for n in archive.namelist() if n.endswith(".dist-info/METADATA")]
+        metadata = archive.read(meta).decode()
+    assert "License-Expression: MIT" in metadata
+    assert any(n.endswith("licenses/LICENSE") for n in wheel_names)
+
+
+def test_sdist_carries_the_teachers(dist: Path) -> None:
+    import tarfile
+
+    (sdist,) = dist.glob("sail_sb3-*.tar.gz")
+    with tarfile.open(sdist) as archive:
+        names = archive.getnames()
+    assert any(n.endswith("sail_sb3/data/teachers/CartPole-v1.zip") for n in names)
+    assert any(n.endswith("/LICENSE") for n in names)
 
 
 def test_wheel_ships_the_trained_teachers(wheel_names: set[str]) -> None:

@@ -178,9 +178,10 @@ def test_load_missing_trained_teacher_names_paths(
 
 
 def test_train_teacher_saves_a_loadable_zip(tmp_path: Path) -> None:
-    model = train_teacher("CartPole-v1", total_timesteps=256, cache_dir=tmp_path)
+    model = train_teacher("CartPole-v1", total_timesteps=300, cache_dir=tmp_path)
     assert (tmp_path / "CartPole-v1.zip").is_file()
-    assert model.num_timesteps >= 256
+    # rounded up to whole PPO rollouts (8 envs x 32 steps): the budget is what was trained
+    assert model.num_timesteps == 512 and model._total_timesteps == 512
     loaded = load_teacher("CartPole-v1", kind="trained", cache_dir=tmp_path)
     obs, _ = make_env("CartPole-v1").reset(seed=0)
     np.testing.assert_array_equal(
