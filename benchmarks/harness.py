@@ -387,6 +387,15 @@ def summarize(
     }
 
 
+def first_reaching(record: dict[str, Any], level: float) -> dict[str, Any] | None:
+    """The first learning-curve point of ``record`` with P >= ``level`` (``timesteps``,
+    ``wall_s``, ``p``, ...), or ``None`` if the curve never gets there."""
+    for point in record.get("curve") or []:
+        if point["p"] >= level:
+            return point
+    return None
+
+
 def load_records(path: Path) -> list[dict[str, Any]]:
     """All records of a JSONL results file."""
     if not path.exists():

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.harness import RESULTS_DIR, load_records
+from benchmarks.harness import RESULTS_DIR, first_reaching, load_records
 from sail_sb3.common.compat import canonical_env_name
 from sail_sb3.evaluation import performance
 
@@ -283,14 +283,6 @@ def table3(records: list[dict[str, Any]], n: int) -> list[str]:
 EFFICIENCY_LEVELS = (0.9, 0.99)
 
 
-def first_reaching(record: dict[str, Any], level: float) -> int | None:
-    """Env steps of the first learning-curve point of ``record`` with P >= ``level``."""
-    for point in record.get("curve") or []:
-        if point["p"] >= level:
-            return int(point["timesteps"])
-    return None
-
-
 def efficiency_table(records: list[dict[str, Any]], n: int) -> list[str]:
     """Env steps to first reach each P level on the learning curves (held-out seeds), per
     algorithm and env: runs that got there, their median, and the ratio to SAIL's median."""
@@ -312,7 +304,8 @@ def efficiency_table(records: list[dict[str, Any]], n: int) -> list[str]:
                 continue
             cells = []
             for lv in EFFICIENCY_LEVELS:
-                hits = [s for s in (first_reaching(r, lv) for r in rs) if s is not None]
+                points = (first_reaching(r, lv) for r in rs)
+                hits = [int(p["timesteps"]) for p in points if p is not None]
                 med = float(np.median(hits)) if hits else None
                 if med is not None:
                     medians[(algo, variant, lv)] = med

@@ -21,7 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells, summarize
+from benchmarks.harness import (
+    RESULTS_DIR,
+    Cell,
+    first_reaching,
+    load_records,
+    run_cells,
+    summarize,
+)
 from sail_sb3.common.compat import canonical_env_name, versions
 
 ENVS = ["CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander"]
@@ -31,14 +38,6 @@ BUDGETS = {
     "Acrobot-v1": 100_000,
     "LunarLander": 200_000,
 }
-
-
-def _first_reaching(record: dict, threshold: float) -> tuple[int, float] | None:
-    """(env steps, train wall s) of the first learning-curve point with P >= threshold."""
-    for point in record.get("curve", []):
-        if point["p"] >= threshold:
-            return point["timesteps"], point["wall_s"]
-    return None
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -112,8 +111,8 @@ def main(argv: list[str] | None = None) -> None:
             and r["teacher"] == teacher
             and canonical_env_name(r["env"]) == env
         ]
-        first = [_first_reaching(r, 0.99) for r in rs]
-        reached = [f for f in first if f is not None]
+        points = [first_reaching(r, 0.99) for r in rs]
+        reached = [(p["timesteps"], p["wall_s"]) for p in points if p is not None]
         when = (
             f"{np.median([f[0] for f in reached]):.0f} / {np.median([f[1] for f in reached]):.1f}"
             if reached
