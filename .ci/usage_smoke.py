@@ -1,10 +1,11 @@
 """The README's Usage snippet with a short budget, run inside a fresh install of the wheel.
 
-Usage: python usage_smoke.py EXTRAS   (EXTRAS: "", "box2d" or "imitation,box2d")
+Usage: python usage_smoke.py EXTRAS   (EXTRAS: "", "box2d", "mujoco" or "imitation,box2d")
 
 Checks what a pip user meets: the shipped (trained) teacher is found outside a checkout, SAIL
-trains, saves, loads and is evaluated; with box2d LunarLander runs; with imitation, Acrobot
-demonstrations (which crash gymnasium 0.29 under numpy 2) are collected and BC trains.
+trains, saves, loads and is evaluated; with box2d LunarLander runs, with mujoco
+InvertedPendulum; with imitation, Acrobot demonstrations (which crash gymnasium 0.29 under
+numpy 2) are collected and imitation's BC trains on them.
 """
 
 from __future__ import annotations
@@ -49,6 +50,12 @@ if "box2d" in extras:
     lander = load_teacher("LunarLander")
     assert type(lander).__name__ == "DQN", type(lander)
     print(f"LunarLander: {len(collect_trajectories(lander, 'LunarLander', 1)[0].acts)} steps")
+
+if "mujoco" in extras:
+    pendulum = load_teacher("InvertedPendulum", kind="scripted")
+    steps = len(collect_trajectories(pendulum, "InvertedPendulum", 1)[0].acts)
+    assert steps == 1000, steps  # the scripted teacher balances for the whole episode
+    print(f"InvertedPendulum: {steps} steps")
 
 if "imitation" in extras:
     import gymnasium as gym
