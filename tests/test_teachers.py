@@ -21,6 +21,7 @@ from sail_sb3.teachers import (
     ScriptedTeacher,
     available_scripted_teachers,
     committed_teacher_dir,
+    shipped_trained_teachers,
     load_sb3_teacher,
     load_teacher,
     scripted_teacher,
@@ -189,12 +190,13 @@ def test_train_teacher_saves_a_loadable_zip(tmp_path: Path) -> None:
     )
 
 
-@pytest.mark.parametrize("name", sorted(TEACHER_BANDS))
+@pytest.mark.parametrize("name", sorted(shipped_trained_teachers()))
 def test_committed_trained_teacher_in_band(name: str) -> None:
+    # every teacher the shipped results.json says passed its band ships, and still passes it
     directory = committed_teacher_dir()
-    path = None if directory is None else directory / f"{name}.zip"
-    if path is None or not path.is_file():
-        pytest.skip(f"no committed trained teacher {name}.zip shipped in sail_sb3/data/teachers/")
+    assert directory is not None
+    path = directory / f"{name}.zip"
+    assert path.is_file(), path
     model = load_sb3_teacher(path, name)
     result = evaluate(model, name, n_episodes=N_EPISODES, n_envs=N_ENVS)
     assert result.mean_return >= TEACHER_BANDS[name], result.mean_return
@@ -372,9 +374,9 @@ def test_committed_zips_load_with_their_algorithm(name: str, algo: str) -> None:
     from sail_sb3.teachers import teacher_algorithm
 
     directory = committed_teacher_dir()
-    path = None if directory is None else directory / f"{name}.zip"
-    if path is None or not path.is_file():
-        pytest.skip(f"no committed trained teacher {name}.zip shipped in sail_sb3/data/teachers/")
+    assert directory is not None
+    path = directory / f"{name}.zip"
+    assert path.is_file(), path
     assert teacher_algorithm(path, name) == algo
     assert type(load_sb3_teacher(path, name)).__name__ == algo
 
