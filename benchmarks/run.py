@@ -204,7 +204,14 @@ PAPER_ESTIMATE = "144 cells, about 95 minutes with --workers 2 (measured: ~99)"
 #: clone the SAC Pendulum teacher even from its true actions (4 trajectories: P 0.84), 2 x 64
 #: can (P 0.995); measured with `python -m benchmarks.bc_loss` style cloning, see
 #: benchmarks/results/grid-continuous-net32.jsonl for SAIL with 2 x 32 (Pendulum P 0.80).
-CONTINUOUS_LFO: dict[str, Any] = {"policy_kwargs": {"net_arch": [64, 64]}}
+#: pi's input standardisation on the teacher's and the random phase's states: InvertedPendulum's
+#: LQR teacher keeps every state within ~0.004 of upright, so standardising on its states alone
+#: blows the student's states up (BC with the true actions: P 0.05; with both: P 1.00; SAIL with
+#: the teacher's alone: P 0.00, benchmarks/results/grid-continuous-teacher-norm.jsonl).
+CONTINUOUS_LFO: dict[str, Any] = {
+    "policy_kwargs": {"net_arch": [64, 64]},
+    "policy_obs_norm": "teacher+random",
+}
 
 PROFILES["continuous"] = Profile(
     envs=CONTINUOUS_ENVS,

@@ -238,3 +238,17 @@ def test_imitation_rollout_accepts_model(box_demos):
 def test_discrete_generator_modes_are_refused_for_box(box_demos, mode):
     with pytest.raises(ValueError, match="must be 'mean' or 'sample' for a Box action space"):
         fast(SAIL, box_demos, generator_action=mode)
+
+
+def test_policy_obs_norm_on_teacher_and_random_states(box_demos):
+    # exactly the random phase (200 steps): I^s and its held-out part are the random states
+    teacher_only = fast(SAIL, box_demos).learn(200)
+    both = fast(SAIL, box_demos, policy_obs_norm="teacher+random").learn(200)
+    teacher = teacher_only._teacher[0].numpy()
+    th.testing.assert_close(teacher_only.policy.obs_norm.mean, th.as_tensor(teacher.mean(0)))
+    random = both.idm_buffer.state("")["obs"]
+    union = np.concatenate([teacher, random, both._idm_holdout_data[0].numpy()])
+    th.testing.assert_close(
+        both.policy.obs_norm.mean, th.as_tensor(union.mean(0)), atol=1e-5, rtol=0
+    )
+    th.testing.assert_close(both.policy.obs_norm.std, th.as_tensor(union.std(0)), atol=1e-5, rtol=0)

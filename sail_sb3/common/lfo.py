@@ -124,6 +124,10 @@ class LfOAlgorithm(BaseAlgorithm):
             deviation is still fitted by likelihood, with the mean held fixed). ``None``: the
             action head's default, ``"nll"`` for ``Discrete`` (the paper's cross-entropy),
             ``"mse"`` for ``Box`` (measured: ``python -m benchmarks.bc_loss``).
+        policy_obs_norm: states pi's input standardisation is fitted on: ``"teacher"`` (the
+            teacher's states) or ``"teacher+random"`` (the teacher's and the random phase's:
+            needed where the teacher holds the state almost still, e.g. InvertedPendulum's
+            LQR teacher, whose tiny spread would blow every other state up).
         idm_buffer_size: capacity of I^s in transitions (oldest dropped).
         replay_buffer_size: capacity of the student replay buffer RB in transitions.
         idm_holdout: random transitions held out of M's training to measure its accuracy.
@@ -163,6 +167,7 @@ class LfOAlgorithm(BaseAlgorithm):
         sample_labels: bool = True,
         stochastic_rollouts: bool = True,
         bc_loss: str | None = None,
+        policy_obs_norm: str = "teacher",
         idm_buffer_size: int = 1_000_000,
         replay_buffer_size: int = 100_000,
         idm_holdout: int = 1000,
@@ -217,6 +222,11 @@ class LfOAlgorithm(BaseAlgorithm):
         if bc_loss not in (None, "nll", "mse"):
             raise ValueError(f"bc_loss must be 'nll', 'mse' or None, got {bc_loss!r}")
         self.bc_loss = bc_loss
+        if policy_obs_norm not in ("teacher", "teacher+random"):
+            raise ValueError(
+                f"policy_obs_norm must be 'teacher' or 'teacher+random', got {policy_obs_norm!r}"
+            )
+        self.policy_obs_norm = policy_obs_norm
         self.idm_buffer_size = check_positive_int("idm_buffer_size", idm_buffer_size)
         self.replay_buffer_size = check_positive_int("replay_buffer_size", replay_buffer_size)
         if not isinstance(idm_holdout, int) or idm_holdout < 0:
@@ -480,6 +490,9 @@ class LfOAlgorithm(BaseAlgorithm):
         obs, next_obs = obs.astype(np.float32), next_obs.astype(np.float32)
         self.idm.fit_normalizers(obs.reshape(len(obs), -1), next_obs.reshape(len(obs), -1))
         self._on_random_data(obs, acts, next_obs)
+        if self.policy_obs_norm == "teacher+random" and self.demonstrations is not None:
+            teacher_obs = self._teacher[0].cpu().numpy()
+            self.policy.obs_norm.fit(np.concatenate([teacher_obs, obs.reshape(len(obs), -1)]))
         # Hold out some random transitions to measure M's accuracy on data it never fits.
         n_hold = min(self.idm_holdout, len(obs) // 10)
         perm = self._np_rng.permutation(len(obs))
