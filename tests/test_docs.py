@@ -318,6 +318,7 @@ PAGES = {
     "home": ("/", ["sail_sb3"], "The SAIL loop"),
     "quickstart": ("/quickstart/", ["Quick start", "What happens", "Command line"], "SAIL.load"),
     "api-sail": ("/api/sail/", ["SAIL"], "generator_on_interactions"),
+    "algo-sail": ("/algorithms/sail/", ["SAIL", "Can I use?"], "Multiprocessing"),
 }
 
 
@@ -338,6 +339,10 @@ def test_browser_renders_page(name: str, server: str, tmp_path: Path) -> None:
         assert any(heading in h for h in rendered), (heading, rendered)
     text = re.sub(r"<[^>]+>", "", dom)
     assert marker in text
+    if name == "algo-sail":  # the support marks are drawn (SVG), not empty emoji boxes
+        table = dom[dom.index('id="can-i-use') :]
+        table = table[: table.index("</table>")]
+        assert table.count("<svg") >= 10 and "❌" not in table, table[:2000]
     if name == "api-sail":
         signature = text
         for part in ["SAIL(", "policy:", "demonstrations:", "generator_action:"]:
