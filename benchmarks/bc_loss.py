@@ -45,6 +45,7 @@ def clone_on_true_actions(
     *,
     teacher_kind: str = "scripted",
     net_arch: tuple[int, ...] = (32, 32),
+    obs_norm: str = "teacher",
 ) -> dict:
     """P of pi (hidden widths ``net_arch``) cloned on the true actions of the teacher of kind
     ``teacher_kind`` with ``loss``."""
@@ -64,7 +65,23 @@ def clone_on_true_actions(
     obs = th.as_tensor(np.concatenate([t.obs[:-1] for t in trajs]), dtype=th.float32)
     env = gym.make(resolve_env_id(env_id))
     pi = LfOPolicy(env.observation_space, env.action_space, net_arch=net_arch)
-    pi.obs_norm.fit(obs)
+    if obs_norm == "teacher":
+        pi.obs_norm.fit(obs)
+    else:  # "teacher+random": as LfOAlgorithm(policy_obs_norm="teacher+random") does, with
+        # the states of |A| x 5000 uniform-random steps (seeded, far from the eval seeds)
+        from sail_sb3.evaluation import RandomPolicy
+
+        n_random = int(np.prod(env.action_space.shape or (1,))) * 5000
+        random_obs: list[np.ndarray] = []
+        episode = 0
+        while sum(len(o) for o in random_obs) < n_random:
+            (traj,) = collect_trajectories(
+                RandomPolicy(env.action_space, seed=seed), env_id, 1, seed=100_000 + episode
+            )
+            random_obs.append(np.asarray(traj.obs[:-1], dtype=np.float32))
+            episode += 1
+        both = np.concatenate([obs.numpy(), *random_obs])[: len(obs) + n_random]
+        pi.obs_norm.fit(both)
     head = pi.action_head
     acts = head.to_internal(np.concatenate([t.acts for t in trajs]), pi.device)
     gen = th.Generator().manual_seed(seed)
@@ -82,12 +99,13 @@ def clone_on_true_actions(
     wall = time.perf_counter() - start
     res = evaluate_performance(pi, env_id, teacher=teacher, n_episodes=episodes)
     return {
-        "key": _labelled_key(loss, env_id, n_demos, seed, teacher_kind, net_arch),
+        "key": _labelled_key(loss, env_id, n_demos, seed, teacher_kind, net_arch, obs_norm),
         "part": "labelled",
         "variant": loss,
         "env": env_id,
         "teacher": teacher_kind,
         "net_arch": list(net_arch),
+        "obs_norm": obs_norm,
         "seed": seed,
         "n_demos": n_demos,
         "p": res.performance,
@@ -100,31 +118,48 @@ def clone_on_true_actions(
 
 
 def _labelled_key(
-    loss: str, env: str, n: int, seed: int, teacher: str, net_arch: tuple[int, ...]
+    loss: str,
+    env: str,
+    n: int,
+    seed: int,
+    teacher: str,
+    net_arch: tuple[int, ...],
+    obs_norm: str = "teacher",
 ) -> str:
     key = f"labelled|{loss}|{env}|{n}|{seed}"
     if teacher != "scripted" or tuple(net_arch) != (32, 32):
         key += f"|{teacher}|{'x'.join(map(str, net_arch))}"
+    if obs_norm != "teacher":
+        key += f"|{obs_norm}"
     return key
 
 
 def _table(records: list[dict]) -> list[str]:
     rows = [
-        "| part | bc_loss | env | teacher | pi widths | runs | P mean | P std | P min |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| part | bc_loss | env | teacher | pi widths | pi standardised on | runs | P mean | P std "
+        "| P min |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    groups: dict[tuple[str, str, str, str, str], list[float]] = {}
+    groups: dict[tuple[str, ...], list[float]] = {}
     for r in records:
         part = r.get("part", "sail")
         arch = r.get("net_arch") or (r.get("kwargs", {}).get("policy_kwargs") or {}).get(
             "net_arch", [32, 32]
         )
-        key = (part, r["variant"], r["env"], r.get("teacher", "scripted"), "x".join(map(str, arch)))
+        norm = r.get("obs_norm") or r.get("kwargs", {}).get("policy_obs_norm", "teacher")
+        key = (
+            part,
+            r["variant"],
+            r["env"],
+            r.get("teacher", "scripted"),
+            "x".join(map(str, arch)),
+            norm,
+        )
         groups.setdefault(key, []).append(r["p"])
-    for (part, variant, env, teacher, arch), ps in sorted(groups.items()):
+    for (part, variant, env, teacher, arch, norm), ps in sorted(groups.items()):
         rows.append(
-            f"| {part} | {variant} | {env} | {teacher} | {arch} | {len(ps)} | {np.mean(ps):.3f} "
-            f"| {np.std(ps):.3f} | {np.min(ps):.3f} |"
+            f"| {part} | {variant} | {env} | {teacher} | {arch} | {norm} | {len(ps)} "
+            f"| {np.mean(ps):.3f} | {np.std(ps):.3f} | {np.min(ps):.3f} |"
         )
     return rows
 
@@ -146,6 +181,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--net-arch", default="32,32", help="pi's hidden widths in the labelled part"
     )
+    parser.add_argument(
+        "--obs-norm",
+        default="teacher",
+        choices=["teacher", "teacher+random"],
+        help="states pi's standardisation is fitted on, in the labelled part",
+    )
     parser.add_argument("--out", type=Path, default=RESULTS_DIR / "bc_loss.jsonl")
     args = parser.parse_args(argv)
     envs = [e for e in args.envs.split(",") if e]
@@ -155,7 +196,7 @@ def main(argv: list[str] | None = None) -> None:
     for env in envs:
         for loss in LOSSES:
             for seed in range(args.seeds):
-                key = _labelled_key(loss, env, args.demos, seed, args.teacher, arch)
+                key = _labelled_key(loss, env, args.demos, seed, args.teacher, arch, args.obs_norm)
                 if key in done:
                     continue
                 record = clone_on_true_actions(
@@ -166,6 +207,7 @@ def main(argv: list[str] | None = None) -> None:
                     args.episodes,
                     teacher_kind=args.teacher,
                     net_arch=arch,
+                    obs_norm=args.obs_norm,
                 )
                 with args.out.open("a") as f:
                     f.write(json.dumps(record) + "\n")

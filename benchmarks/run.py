@@ -200,14 +200,13 @@ PROFILES: dict[str, Profile] = {
 #: while other jobs shared the cores), see benchmarks/README.md.
 PAPER_ESTIMATE = "144 cells, about 95 minutes with --workers 2 (measured: ~99)"
 
-#: pi's width for continuous control: the paper's 2 x 32 (chosen for discrete actions) cannot
-#: clone the SAC Pendulum teacher even from its true actions (4 trajectories: P 0.84), 2 x 64
-#: can (P 0.995); measured with `python -m benchmarks.bc_loss` style cloning, see
-#: benchmarks/results/grid-continuous-net32.jsonl for SAIL with 2 x 32 (Pendulum P 0.80).
-#: pi's input standardisation on the teacher's and the random phase's states: InvertedPendulum's
-#: LQR teacher keeps every state within ~0.004 of upright, so standardising on its states alone
-#: blows the student's states up (BC with the true actions: P 0.05; with both: P 1.00; SAIL with
-#: the teacher's alone: P 0.00, benchmarks/results/grid-continuous-teacher-norm.jsonl).
+#: pi for continuous control, chosen during this profile's first runs (and not separated from
+#: seed noise): 2 x 64 after one SAIL Pendulum run with the paper's 2 x 32 reached P 0.80
+#: (benchmarks/results/grid-continuous-net32.jsonl; cloning the SAC teacher's true actions
+#: reaches 0.98 with 2 x 32 and 0.97 with 2 x 64, `python -m benchmarks.bc_loss --teacher
+#: trained`); pi's standardisation on the teacher's and the random phase's states because
+#: InvertedPendulum's LQR teacher keeps every state within ~0.004 of upright (it helps little:
+#: cloning the true actions P 0.03 -> 0.10, SAIL 0.00 -> 0.07, see benchmarks/README.md).
 CONTINUOUS_LFO: dict[str, Any] = {
     "policy_kwargs": {"net_arch": [64, 64]},
     "policy_obs_norm": "teacher+random",
