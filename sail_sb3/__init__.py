@@ -13,6 +13,8 @@ from sail_sb3.version import __version__
 
 check_installed_stack()  # a clear error for gymnasium 0.29 with numpy 2, before anything breaks
 
+import sail_sb3.envs  # noqa: E402,F401  registers the image envs (PixelCartPole-v1, ...)
+
 if TYPE_CHECKING:
     from sail_sb3.bco import BCO
     from sail_sb3.gaifo import GAIFO
