@@ -301,8 +301,10 @@ def test_bad_budget(cls, budget, demos):
 
 @pytest.mark.parametrize("cls", ALGOS, ids=lambda c: c.__name__)
 def test_unknown_policy_name(cls):
-    with pytest.raises(ValueError, match=r"unknown policy 'CnnPolicy'; known: \['MlpPolicy'\]"):
-        cls("CnnPolicy", WalkEnv())
+    with pytest.raises(
+        ValueError, match=r"unknown policy 'CnnLstmPolicy'; known: \['CnnPolicy', 'MlpPolicy'\]"
+    ):
+        cls("CnnLstmPolicy", WalkEnv())
 
 
 # --------------------------------------------------------------------- files

@@ -18,6 +18,8 @@ class TransitionBuffer:
         obs_shape: shape of one observation.
         act_shape: shape of one action (``()`` for ``Discrete``).
         act_dtype: dtype of the stored actions (the action space's).
+        obs_dtype: dtype of the stored observations (``uint8`` for images, never a float copy
+            of them; ``float32`` for vectors).
     """
 
     def __init__(
@@ -26,12 +28,13 @@ class TransitionBuffer:
         obs_shape: tuple[int, ...],
         act_shape: tuple[int, ...] = (),
         act_dtype: np.dtype | type = np.int64,
+        obs_dtype: np.dtype | type = np.float32,
     ) -> None:
         if not isinstance(capacity, int) or capacity <= 0:
             raise ValueError(f"capacity must be a positive integer, got {capacity!r}")
         self.capacity = capacity
-        self.obs = np.zeros((capacity, *obs_shape), dtype=np.float32)
-        self.next_obs = np.zeros((capacity, *obs_shape), dtype=np.float32)
+        self.obs = np.zeros((capacity, *obs_shape), dtype=obs_dtype)
+        self.next_obs = np.zeros((capacity, *obs_shape), dtype=obs_dtype)
         self.acts = np.zeros((capacity, *act_shape), dtype=act_dtype)
         self._pos = 0
         self._size = 0

@@ -35,6 +35,8 @@ from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm, maybe_make_env
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.preprocessing import is_image_space, is_image_space_channels_first
+from stable_baselines3.common.torch_layers import NatureCNN
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import safe_mean
 
@@ -56,7 +58,7 @@ from sail_sb3.common.checkpoints import (
     saved_data,
 )
 from sail_sb3.common.networks import InverseDynamicsModel
-from sail_sb3.common.policies import LfOPolicy, space_to_dict
+from sail_sb3.common.policies import LfOCnnPolicy, LfOPolicy, space_to_dict
 from sail_sb3.common.validation import (
     check_finite,
     check_positive_int,
@@ -100,9 +102,10 @@ class LfOAlgorithm(BaseAlgorithm):
     """Base class of the LfO family: random exploration, inverse dynamics, BC, rollouts.
 
     Args:
-        policy: policy class or name (``"MlpPolicy"``).
-        env: the environment: an env id, a gymnasium env or a VecEnv (``Box`` observations,
-            ``Discrete`` or bounded ``Box`` actions).
+        policy: policy class or name (``"MlpPolicy"``; ``"CnnPolicy"`` for image observations).
+        env: the environment: an env id, a gymnasium env or a VecEnv (``Box`` observations:
+            vectors or ``uint8`` images, channel-last ones transposed by SB3's
+            ``VecTransposeImage``; ``Discrete`` or bounded ``Box`` actions).
         demonstrations: the teacher's demonstrations in any form
             :func:`sail_sb3.demos.load_demonstrations` accepts. Teacher actions are never read.
             May be ``None`` for a model that only predicts; required by :meth:`learn`.
@@ -128,11 +131,16 @@ class LfOAlgorithm(BaseAlgorithm):
             teacher's states) or ``"teacher+random"`` (the teacher's and the random phase's:
             needed where the teacher holds the state almost still, e.g. InvertedPendulum's
             LQR teacher, whose tiny spread would blow every other state up).
-        idm_buffer_size: capacity of I^s in transitions (oldest dropped).
-        replay_buffer_size: capacity of the student replay buffer RB in transitions.
+        idm_buffer_size: capacity of I^s in transitions (oldest dropped); ``None``: 1,000,000
+            for vector observations, 50,000 for images (two ``uint8`` frames per transition:
+            at 64x64x4 about 1.6 GB when full).
+        replay_buffer_size: capacity of the student replay buffer RB in transitions; ``None``:
+            100,000 for vectors, 20,000 for images.
         idm_holdout: random transitions held out of M's training to measure its accuracy.
         idm_net_arch: hidden widths of M (paper: ``[32, 32]``).
         idm_input: M's input, ``"delta"`` (``[s, s'-s]``) or ``"concat"`` (``[s, s']``).
+        idm_features_dim: image observations only: width of M's CNN encoder phi (SB3's
+            ``NatureCNN``), the state features SAIL's G and D work on.
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).
@@ -144,7 +152,10 @@ class LfOAlgorithm(BaseAlgorithm):
             BC/GAIL arguments, what to write instead.
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LfOPolicy}
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": LfOPolicy,
+        "CnnPolicy": LfOCnnPolicy,
+    }
     supported_action_spaces: ClassVar[tuple[type[spaces.Space], ...]] = SUPPORTED_ACTION_SPACES
     policy: LfOPolicy
     action_space: spaces.Space
@@ -168,11 +179,12 @@ class LfOAlgorithm(BaseAlgorithm):
         stochastic_rollouts: bool = True,
         bc_loss: str | None = None,
         policy_obs_norm: str = "teacher",
-        idm_buffer_size: int = 1_000_000,
-        replay_buffer_size: int = 100_000,
+        idm_buffer_size: int | None = None,
+        replay_buffer_size: int | None = None,
         idm_holdout: int = 1000,
         idm_net_arch: Sequence[int] = (32, 32),
         idm_input: str = "delta",
+        idm_features_dim: int = 128,
         policy_kwargs: dict[str, Any] | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -227,8 +239,16 @@ class LfOAlgorithm(BaseAlgorithm):
                 f"policy_obs_norm must be 'teacher' or 'teacher+random', got {policy_obs_norm!r}"
             )
         self.policy_obs_norm = policy_obs_norm
-        self.idm_buffer_size = check_positive_int("idm_buffer_size", idm_buffer_size)
-        self.replay_buffer_size = check_positive_int("replay_buffer_size", replay_buffer_size)
+        self.idm_buffer_size = (
+            None
+            if idm_buffer_size is None
+            else check_positive_int("idm_buffer_size", idm_buffer_size)
+        )
+        self.replay_buffer_size = (
+            None
+            if replay_buffer_size is None
+            else check_positive_int("replay_buffer_size", replay_buffer_size)
+        )
         if not isinstance(idm_holdout, int) or idm_holdout < 0:
             raise ValueError(f"idm_holdout must be a non-negative integer, got {idm_holdout!r}")
         self.idm_holdout = idm_holdout
@@ -236,6 +256,7 @@ class LfOAlgorithm(BaseAlgorithm):
         if idm_input not in ("delta", "concat"):
             raise ValueError(f"idm_input must be 'delta' or 'concat', got {idm_input!r}")
         self.idm_input = idm_input
+        self.idm_features_dim = check_positive_int("idm_features_dim", idm_features_dim)
         self._iteration = 0
         self.demonstrations: StateDemonstrations | None = None
         if init_setup_model:
@@ -284,6 +305,23 @@ class LfOAlgorithm(BaseAlgorithm):
         return int(np.prod(self.observation_space.shape))
 
     @property
+    def image_observations(self) -> bool:
+        """Whether observations are images (``uint8`` frames, stored as ``uint8``)."""
+        return is_image_space(self.observation_space, check_channels=False)
+
+    @property
+    def state_dim(self) -> int:
+        """Width of the states the forward model and discriminator see: the flattened
+        observation for vectors, M's encoder features for images."""
+        return int(self.idm.features_dim)
+
+    @property
+    def _obs_dtype(self) -> type[np.generic]:
+        """dtype observations are stored in (buffers, trajectories): the image's ``uint8``, or
+        ``float32`` for vectors."""
+        return np.uint8 if self.image_observations else np.float32
+
+    @property
     def action_head(self) -> ActionHead:
         """pi's view of the action space (distribution, units, exploration)."""
         return self.policy.action_head
@@ -310,18 +348,31 @@ class LfOAlgorithm(BaseAlgorithm):
         self.bc_loss = self.action_head.check_bc_loss(self.bc_loss)
         # M's own head: an unsquashed distribution over the same space.
         self.idm_head = make_action_head(self.action_space)
+        encoder = (
+            NatureCNN(self.observation_space, features_dim=self.idm_features_dim)
+            if self.image_observations
+            else None
+        )
         self.idm = InverseDynamicsModel(
             self.obs_dim,
             self.idm_head.param_dim,
             net_arch=self.idm_net_arch,
             input_mode=self.idm_input,
+            encoder=encoder,
         ).to(self.device)
         self.idm_optimizer = th.optim.Adam(self.idm.parameters(), lr=self.idm_learning_rate)
         act_shape, act_dtype = self.action_head.storage
+        image = self.image_observations
         self.idm_buffer = TransitionBuffer(
-            self.idm_buffer_size, self.observation_space.shape, act_shape, act_dtype
+            self.idm_buffer_size or (50_000 if image else 1_000_000),
+            self.observation_space.shape,
+            act_shape,
+            act_dtype,
+            obs_dtype=self._obs_dtype,
         )
-        self.replay_buffer = TrajectoryBuffer(self.replay_buffer_size)
+        self.replay_buffer = TrajectoryBuffer(
+            self.replay_buffer_size or (20_000 if image else 100_000)
+        )
         self._idm_holdout_data: tuple[th.Tensor, th.Tensor, th.Tensor] | None = None
         self._open: list[tuple[list[np.ndarray], list[np.ndarray], float]] = []
 
@@ -338,6 +389,7 @@ class LfOAlgorithm(BaseAlgorithm):
             "_th_gen",
             "idm_head",
             "_teacher",
+            "_teacher_feature_cache",
             "_last_obs",
             "_last_episode_starts",
             "_last_original_obs",
@@ -410,15 +462,39 @@ class LfOAlgorithm(BaseAlgorithm):
         """Validate ``demonstrations`` against the observation space and use them for training.
 
         The policy's input standardisation is fitted on the teacher's states the first time
-        demonstrations are set (a loaded model keeps its own).
+        demonstrations are set (a loaded model keeps its own). Image demonstrations may come
+        channel-last, as rendered (the env's layout before SB3's ``VecTransposeImage``): they
+        are transposed the way the env's observations are.
         """
-        demos = load_demonstrations(demonstrations, observation_space=self.observation_space)
+        demos = self._load_demonstrations(demonstrations)
         self.demonstrations = demos
         obs, next_obs = demos.transitions()
-        self._teacher = (self._flat(obs), self._flat(next_obs))  # float32 (MuJoCo: float64)
-        if not bool(self.policy.obs_norm.fitted):
-            self.policy.obs_norm.fit(self._teacher[0])
+        # float32 vectors (MuJoCo: float64), uint8 images
+        self._teacher = (self._states(obs), self._states(next_obs))
+        self._teacher_feature_cache: tuple[th.Tensor, th.Tensor] | None = None
+        if not self.policy.input_normalizer_fitted:
+            self.policy.fit_input_normalizer(self._teacher[0])
         self._on_demonstrations_set()
+
+    def _load_demonstrations(self, demonstrations: Any) -> StateDemonstrations:
+        """Demonstrations validated against the observation space; channel-last image
+        demonstrations for a channel-first (transposed) space are validated against the
+        channel-last layout, then transposed like the env's frames."""
+        space = self.observation_space
+        if not (self.image_observations and is_image_space_channels_first(space)):
+            return load_demonstrations(demonstrations, observation_space=space)
+        c, h, w = space.shape
+        last = spaces.Box(0, 255, (h, w, c), dtype=np.uint8)
+        demos = load_demonstrations(demonstrations)
+        if demos.observations[0].shape[1:] != last.shape:
+            return load_demonstrations(demos, observation_space=space)
+        demos = load_demonstrations(demos, observation_space=last)
+        return StateDemonstrations(
+            observations=tuple(
+                np.ascontiguousarray(o.transpose(0, 3, 1, 2)) for o in demos.observations
+            ),
+            terminal=tuple(demos.terminal),
+        )
 
     def _on_demonstrations_set(self) -> None:
         """Hook: called after new demonstrations are validated."""
@@ -445,10 +521,11 @@ class LfOAlgorithm(BaseAlgorithm):
 
     # ----------------------------------------------------------- algorithm hooks
     def _policy_aux_loss(
-        self, obs: th.Tensor, next_obs: th.Tensor, params: th.Tensor
+        self, obs: th.Tensor, next_obs: th.Tensor, params: th.Tensor, idx: th.Tensor
     ) -> tuple[th.Tensor | None, dict[str, float]]:
         """Hook: extra loss of the policy update on a teacher minibatch (none by default);
-        ``params``: pi's action-distribution parameters on ``obs``."""
+        ``params``: pi's action-distribution parameters on ``obs``; ``idx``: the minibatch's
+        rows of the teacher pairs (e.g. to index :meth:`_teacher_features`)."""
         return None, {}
 
     def _after_rollouts(self, trajectories: list[StudentTrajectory]) -> dict[str, float]:
@@ -468,8 +545,32 @@ class LfOAlgorithm(BaseAlgorithm):
         return [self.policy.optimizer]
 
     # ---------------------------------------------------------------- the loop
-    def _flat(self, x: np.ndarray) -> th.Tensor:
+    def _states(self, x: np.ndarray) -> th.Tensor:
+        """A batch of observations as the models' input: flattened ``float32`` vectors, or
+        ``uint8`` images in their shape (scaled to ``[0, 1]`` by the models themselves)."""
+        if self.image_observations:
+            return th.as_tensor(np.asarray(x, dtype=np.uint8), device=self.device)
         return th.as_tensor(x, dtype=th.float32, device=self.device).reshape(len(x), -1)
+
+    def _features(self, states: th.Tensor) -> th.Tensor:
+        """States as the forward model and discriminator see them (no gradient into M):
+        the vector itself, or M's encoder features phi(s) of an image."""
+        if not self.image_observations:
+            return states
+        with th.no_grad():
+            return self.idm.encode(states)
+
+    def _teacher_features(self) -> tuple[th.Tensor, th.Tensor]:
+        """:meth:`_features` of every teacher pair ``(s_t, s_t+1)``; for images computed once
+        per fit of M (M, hence phi, is fixed between two fits) instead of per minibatch."""
+        if not self.image_observations:
+            return self._teacher
+        if self._teacher_feature_cache is None:
+            self._teacher_feature_cache = tuple(  # type: ignore[assignment]
+                th.cat([self._features(chunk) for chunk in x.split(1024)]) for x in self._teacher
+            )
+        assert self._teacher_feature_cache is not None
+        return self._teacher_feature_cache
 
     def _collect_random(self, callback: BaseCallback, n_steps: int) -> bool:
         """Algorithm 1, line 5: I^s <- transitions of a uniform-random policy."""
@@ -487,21 +588,24 @@ class LfOAlgorithm(BaseAlgorithm):
             if not callback.on_step():
                 return False
         obs, acts, next_obs = (np.concatenate(x) for x in zip(*collected, strict=False))
-        obs, next_obs = obs.astype(np.float32), next_obs.astype(np.float32)
-        self.idm.fit_normalizers(obs.reshape(len(obs), -1), next_obs.reshape(len(obs), -1))
+        obs, next_obs = obs.astype(self._obs_dtype), next_obs.astype(self._obs_dtype)
+        if not self.image_observations:
+            self.idm.fit_normalizers(obs.reshape(len(obs), -1), next_obs.reshape(len(obs), -1))
         self._on_random_data(obs, acts, next_obs)
         if self.policy_obs_norm == "teacher+random" and self.demonstrations is not None:
             teacher_obs = self._teacher[0].cpu().numpy()
-            self.policy.obs_norm.fit(np.concatenate([teacher_obs, obs.reshape(len(obs), -1)]))
+            self.policy.fit_input_normalizer(
+                np.concatenate([teacher_obs, obs.reshape(len(obs), -1)])
+            )
         # Hold out some random transitions to measure M's accuracy on data it never fits.
         n_hold = min(self.idm_holdout, len(obs) // 10)
         perm = self._np_rng.permutation(len(obs))
         hold, train = perm[:n_hold], perm[n_hold:]
         if n_hold:
             self._idm_holdout_data = (
-                self._flat(obs[hold]),
+                self._states(obs[hold]),
                 th.as_tensor(acts[hold], device=self.device),  # env units
-                self._flat(next_obs[hold]),
+                self._states(next_obs[hold]),
             )
         self.idm_buffer.add(obs[train], acts[train], next_obs[train])
         self._open = [([o], [], 0.0) for o in np.asarray(self._last_obs)]
@@ -520,11 +624,12 @@ class LfOAlgorithm(BaseAlgorithm):
 
     def _fit_idm(self) -> dict[str, float]:
         """Algorithm 1, line 7: improve M by supervised learning on I^s."""
+        self._teacher_feature_cache = None  # phi changes with M
         self.idm.train()
         losses = []
         for _ in range(self.idm_gradient_steps):
             obs, acts, next_obs = self.idm_buffer.sample(self.idm_batch_size, self._np_rng)
-            params = self.idm(self._flat(obs), self._flat(next_obs))
+            params = self.idm(self._states(obs), self._states(next_obs))
             # before SB3's distribution refuses NaN parameters with a vaguer error
             check_finite("M", self._iteration, idm_output=params.detach().sum())
             target = self.idm_head.to_internal(acts, self.device)
@@ -573,7 +678,7 @@ class LfOAlgorithm(BaseAlgorithm):
             check_finite("pi", self._iteration, policy_output=params.detach().sum())
             loss = self._bc_loss(params, labels[idx])
             bc_losses.append(loss.item())
-            aux, stats = self._policy_aux_loss(obs[idx], next_obs[idx], params)
+            aux, stats = self._policy_aux_loss(obs[idx], next_obs[idx], params, idx)
             if aux is not None:
                 loss = loss + aux
             for key, value in stats.items():
@@ -605,7 +710,7 @@ class LfOAlgorithm(BaseAlgorithm):
     def _act(self, obs: np.ndarray) -> np.ndarray:
         """Rollout actions of pi, in env units (sampled or the mode)."""
         with th.no_grad():
-            params = self.policy.action_params(self._flat(obs))
+            params = self.policy.action_params(self._states(obs))
             if self.stochastic_rollouts:
                 acts = self.action_head.sample(params, self._th_gen)
             else:
@@ -634,7 +739,7 @@ class LfOAlgorithm(BaseAlgorithm):
                 if dones[i]:
                     done_trajs.append(
                         StudentTrajectory(
-                            obs=np.asarray(obs_list, dtype=np.float32),
+                            obs=np.asarray(obs_list, dtype=self._obs_dtype),
                             acts=self._stack_actions(act_list),
                             episode_return=ret,
                             terminated=not infos[i].get("TimeLimit.truncated", False),

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence
 
@@ -111,18 +112,28 @@ class InverseDynamicsModel(nn.Module):
     Its output is read by an :class:`~sail_sb3.common.actions.ActionHead` (logits for
     ``Discrete``, mean and log-std for ``Box``).
 
-    The input is ``[s_t, s_t+1 - s_t]``, each part standardised with statistics of the random
-    interaction data (``input_mode="delta"``, the default), or ``[s_t, s_t+1]``
-    (``input_mode="concat"``).
+    Vector observations: the input is ``[s_t, s_t+1 - s_t]``, each part standardised with
+    statistics of the random interaction data (``input_mode="delta"``, the default), or
+    ``[s_t, s_t+1]`` (``input_mode="concat"``).
+
+    Image observations (``encoder`` given): both frames go through the same CNN ``encoder``
+    (a siamese encoder phi, as in ICM's inverse model, Pathak et al. 2017) and the MLP reads
+    ``[phi(s_t), phi(s_t+1) - phi(s_t)]`` (or ``[phi(s_t), phi(s_t+1)]``). phi is trained by
+    M's loss only; :meth:`encode` gives the state features that SAIL's generator and
+    discriminator work on for images (features shaped by what actions change, so G cannot
+    collapse them to a constant).
 
     Args:
-        obs_dim: flattened observation size.
+        obs_dim: flattened observation size (the encoder's ``features_dim`` when ``encoder``
+            is given).
         out_dim: width of the distribution parameters (``ActionHead.param_dim``).
         net_arch: hidden layer widths (paper: two layers of 32).
         activation_fn: activation class.
         gated_residual: the paper's "self-attention" modules (see :class:`GatedResidualLinear`).
         layer_norm: the paper's LayerNorm layers.
         input_mode: ``"delta"`` or ``"concat"``.
+        encoder: a features extractor for image observations (e.g. SB3's ``NatureCNN``, which
+            takes pixels in ``[0, 1]``); ``None`` for vector observations.
     """
 
     def __init__(
@@ -135,11 +146,16 @@ class InverseDynamicsModel(nn.Module):
         gated_residual: bool = True,
         layer_norm: bool = True,
         input_mode: str = "delta",
+        encoder: BaseFeaturesExtractor | None = None,
     ) -> None:
         super().__init__()
         if input_mode not in ("delta", "concat"):
             raise ValueError(f"input_mode must be 'delta' or 'concat', got {input_mode!r}")
         self.input_mode = input_mode
+        self.encoder = encoder
+        if encoder is not None:
+            obs_dim = encoder.features_dim
+        self.features_dim = obs_dim
         self.obs_norm = Normalizer(obs_dim)
         self.second_norm = Normalizer(obs_dim)
         self.net = build_mlp(
@@ -154,13 +170,26 @@ class InverseDynamicsModel(nn.Module):
     def _second(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
         return next_obs - obs if self.input_mode == "delta" else next_obs
 
+    def encode(self, obs: th.Tensor) -> th.Tensor:
+        """State features: phi(s) for images (``uint8`` frames scaled to ``[0, 1]``), the
+        flattened float state for vectors."""
+        if self.encoder is None:
+            return obs.float().reshape(len(obs), -1)
+        return self.encoder(obs.float() / 255.0)
+
     def fit_normalizers(self, obs: np.ndarray, next_obs: np.ndarray) -> None:
-        """Set input statistics from (random-policy) transitions."""
+        """Set input statistics from (random-policy) transitions (vectors only: an image
+        encoder's features change as it learns, so they are not standardised)."""
+        if self.encoder is not None:
+            return
         o, n = th.as_tensor(obs, dtype=th.float32), th.as_tensor(next_obs, dtype=th.float32)
         self.obs_norm.fit(o)
         self.second_norm.fit(self._second(o, n))
 
     def forward(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        if self.encoder is not None:
+            f, f_next = self.encode(obs), self.encode(next_obs)
+            return self.net(th.cat([f, self._second(f, f_next)], dim=-1))
         x = th.cat([self.obs_norm(obs), self.second_norm(self._second(obs, next_obs))], dim=-1)
         return self.net(x)
 
@@ -174,12 +203,20 @@ class ForwardModel(nn.Module):
     in that standardised space (the paper writes its Eq. 2 as a cross-entropy, which is not
     defined for real-valued states; MSE is its natural regression counterpart).
 
+    For image observations G works on M's encoder features, whose scale drifts as M learns:
+    there (``standardize=False``) no statistics are fitted and :meth:`loss` is the MSE of the
+    change divided by the batch's variance of the true change (a normalised MSE, about 1 for
+    a G that predicts no change), so G's weight in pi's update does not depend on the scale
+    of the features.
+
     Args:
-        obs_dim: flattened observation size.
+        obs_dim: flattened observation size (or feature width).
         action_dim: width of an encoded action (``ActionHead.encoding_dim``).
         net_arch: hidden layer widths; ``None`` gives the paper's two layers of
             ``2 * (obs_dim + 1)``.
         activation_fn: activation class.
+        standardize: fit fixed input/output standardisations on random-phase data (vector
+            states); ``False``: the normalised MSE above (image features).
     """
 
     def __init__(
@@ -189,10 +226,12 @@ class ForwardModel(nn.Module):
         *,
         net_arch: Sequence[int] | None = None,
         activation_fn: type[nn.Module] = nn.ReLU,
+        standardize: bool = True,
     ) -> None:
         super().__init__()
         if net_arch is None:
             net_arch = (2 * (obs_dim + 1),) * 2
+        self.standardize = bool(standardize)
         self.obs_norm = Normalizer(obs_dim)
         self.delta_norm = Normalizer(obs_dim)
         self.net = build_mlp(obs_dim + action_dim, net_arch, obs_dim, activation_fn=activation_fn)
@@ -213,7 +252,10 @@ class ForwardModel(nn.Module):
     def loss(self, obs: th.Tensor, action: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
         """MSE between predicted and observed next states, in standardised delta space."""
         target = self.delta_norm(next_obs - obs)
-        return ((self.predict_delta(obs, action) - target) ** 2).mean()
+        mse = ((self.predict_delta(obs, action) - target) ** 2).mean()
+        if self.standardize:
+            return mse
+        return mse / (target.var(dim=0, unbiased=False).mean().detach() + 1e-8)
 
 
 class SequenceDiscriminator(nn.Module):

@@ -81,6 +81,12 @@ def inverted_pendulum_goal(
     return len(traj) >= min_length and not traj.terminated
 
 
+def terminated_goal(traj: StudentTrajectory) -> bool:
+    """Tasks whose episode ends (terminates) exactly when the goal is reached: the image tasks
+    MovingDot (dot on target), PixelMountainCar (the flag) and MiniGrid (the goal square)."""
+    return bool(traj.terminated)
+
+
 GOALS: dict[str, GoalFn] = {
     "CartPole-v1": cartpole_goal,
     "MountainCar-v0": mountain_car_goal,
@@ -91,6 +97,11 @@ GOALS: dict[str, GoalFn] = {
     # Same landing as the discrete LunarLander: the observation is the same.
     "LunarLanderContinuous": lunar_lander_goal,
     "InvertedPendulum": inverted_pendulum_goal,
+    # Image tasks (sail_sb3.envs): their frames hold no positions to test, their ends do.
+    "MovingDot-v0": terminated_goal,
+    "PixelMountainCar-v0": terminated_goal,
+    "PixelMiniGrid-Empty-6x6-v0": terminated_goal,
+    "PixelMiniGrid-DoorKey-5x5-v0": terminated_goal,
 }
 """Shipped goal-aware functions, keyed by canonical environment name
 (:func:`~sail_sb3.common.compat.canonical_env_name`)."""

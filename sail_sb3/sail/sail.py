@@ -51,9 +51,11 @@ SelfSAIL = TypeVar("SelfSAIL", bound="SAIL")
 
 
 def pad_windows(windows: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Stack variable-length state windows into a zero-padded (B, L, d) array and lengths."""
+    """Stack variable-length state windows into a zero-padded (B, L, *state_shape) array and
+    lengths (``float32`` for vector states, ``uint8`` kept for image frames)."""
     lengths = np.array([len(w) for w in windows], dtype=np.int64)
-    out = np.zeros((len(windows), int(lengths.max()), windows[0].shape[-1]), dtype=np.float32)
+    dtype = np.uint8 if windows[0].dtype == np.uint8 else np.float32
+    out = np.zeros((len(windows), int(lengths.max()), *windows[0].shape[1:]), dtype=dtype)
     for i, w in enumerate(windows):
         out[i, : len(w)] = w
     return out, lengths
@@ -163,12 +165,17 @@ class SAIL(LfOAlgorithm):
             self.generator_action = head.generator_modes[0]
         head.check_generator_mode(self.generator_action)
         lr = self.lr_schedule(1.0)
+        # G and D work on states: the vector itself, or M's image features phi(s)
+        # (LfOAlgorithm._features).
         self.generator = ForwardModel(
-            self.obs_dim, head.encoding_dim, net_arch=self.generator_net_arch
+            self.state_dim,
+            head.encoding_dim,
+            net_arch=self.generator_net_arch,
+            standardize=not self.image_observations,
         ).to(self.device)
         self.generator_optimizer = th.optim.Adam(self.generator.parameters(), lr=lr)
         self.discriminator = SequenceDiscriminator(
-            self.obs_dim,
+            self.state_dim,
             hidden_size=self.disc_hidden_size,
             num_layers=self.disc_layers,
             dropout=self.disc_dropout,
@@ -190,12 +197,17 @@ class SAIL(LfOAlgorithm):
 
     def _on_demonstrations_set(self) -> None:
         assert self.demonstrations is not None
-        self._teacher_trajs = [o.reshape(len(o), -1) for o in self.demonstrations.observations]
-        if not bool(self.discriminator.obs_norm.fitted):
+        self._teacher_trajs = [self._window_states(o) for o in self.demonstrations.observations]
+        # Image features change as M learns: only vector states get fixed standardisations.
+        if not self.image_observations and not bool(self.discriminator.obs_norm.fitted):
             self.discriminator.obs_norm.fit(np.concatenate(self._teacher_trajs))
 
+    def _window_states(self, obs: np.ndarray) -> np.ndarray:
+        """A trajectory's observations as windows hold them: flattened vectors, or frames."""
+        return obs if self.image_observations else obs.reshape(len(obs), -1)
+
     def _on_random_data(self, obs: np.ndarray, acts: np.ndarray, next_obs: np.ndarray) -> None:
-        if not bool(self.generator.obs_norm.fitted):
+        if not self.image_observations and not bool(self.generator.obs_norm.fitted):
             self.generator.fit_normalizers(
                 obs.reshape(len(obs), -1), next_obs.reshape(len(obs), -1)
             )
@@ -211,30 +223,39 @@ class SAIL(LfOAlgorithm):
         return self.action_head.policy_encoding(params, self.generator_action, self._th_gen)
 
     def generator_policy_loss(
-        self, obs: th.Tensor, next_obs: th.Tensor, params: th.Tensor | None = None
+        self,
+        obs: th.Tensor,
+        next_obs: th.Tensor,
+        params: th.Tensor | None = None,
+        features: tuple[th.Tensor, th.Tensor] | None = None,
     ) -> th.Tensor:
         """Eq. 2 on teacher pairs: MSE of G(s_t, pi(s_t)) against the teacher's s_t+1.
 
-        The gradient reaches pi only when ``generator_loss`` is on.
+        The gradient reaches pi only when ``generator_loss`` is on. ``features``: the pairs'
+        state features when already computed (images: phi(s_t), phi(s_t+1)).
         """
         if params is None:
             params = self.policy.action_params(obs)
         action = self.action_input(params)
         if not self.generator_loss:
             action = action.detach()
-        return self.generator.loss(obs, action, next_obs)
+        f_obs, f_next = features or (self._features(obs), self._features(next_obs))
+        return self.generator.loss(f_obs, action, f_next)
 
     def _policy_aux_loss(
-        self, obs: th.Tensor, next_obs: th.Tensor, params: th.Tensor
+        self, obs: th.Tensor, next_obs: th.Tensor, params: th.Tensor, idx: th.Tensor
     ) -> tuple[th.Tensor | None, dict[str, float]]:
         # Algorithm 1 line 9: pi and G improve together; Eq. 2's loss flows into pi.
-        g_loss = self.generator_policy_loss(obs, next_obs, params)
+        f_obs, f_next = self._teacher_features()
+        g_loss = self.generator_policy_loss(obs, next_obs, params, (f_obs[idx], f_next[idx]))
         loss = self.generator_coef * g_loss
         stats = {"generator_loss": g_loss.item()}
         if self.generator_on_interactions:
             i_obs, i_acts, i_next = self.idm_buffer.sample(self.batch_size, self._np_rng)
             act = self.action_head.encode(self.action_head.to_internal(i_acts, self.device))
-            g_int = self.generator.loss(self._flat(i_obs), act, self._flat(i_next))
+            g_int = self.generator.loss(
+                self._features(self._states(i_obs)), act, self._features(self._states(i_next))
+            )
             loss = loss + g_int
             stats["generator_interaction_loss"] = g_int.item()
         check_finite("G", self._iteration, generator_loss=stats["generator_loss"])
@@ -252,25 +273,34 @@ class SAIL(LfOAlgorithm):
     def _student_windows(self, n: int) -> list[np.ndarray]:
         out = []
         for traj in self.replay_buffer.sample(n, self._np_rng):
-            obs = traj.obs.reshape(len(traj.obs), -1)
+            obs = self._window_states(traj.obs)
             start = self._np_rng.integers(max(1, len(obs) - self.disc_seq_len))
             out.append(obs[start : start + self.disc_seq_len + 1])
         return out
 
     def reconstruct(self, windows: Sequence[np.ndarray]) -> tuple[th.Tensor, th.Tensor]:
         """G's one-step reconstructions along student state windows: ``[s_0, G(s_0, pi(s_0)),
-        ..., G(s_L-1, pi(s_L-1))]``, padded, with lengths. Differentiable in pi and G."""
+        ..., G(s_L-1, pi(s_L-1))]``, padded, with lengths. Differentiable in pi and G.
+
+        For images pi reads the frames and G and D their features phi(s) (see
+        :meth:`~sail_sb3.common.lfo.LfOAlgorithm._features`)."""
         states, lengths = pad_windows(windows)
         s = th.as_tensor(states, device=self.device)
-        b, length, d = s.shape
-        prev = s[:, :-1].reshape(-1, d)
-        pred = self.generator(prev, self.action_input(self.policy.action_params(prev)))
-        recon = th.cat([s[:, :1], pred.reshape(b, length - 1, d)], dim=1)
+        b, length = s.shape[:2]
+        frames = s.reshape(b * length, *s.shape[2:])
+        feats = self._features(frames).reshape(b, length, -1)
+        prev = frames.reshape(b, length, *s.shape[2:])[:, :-1].reshape(-1, *s.shape[2:])
+        action = self.action_input(self.policy.action_params(prev))
+        pred = self.generator(feats[:, :-1].reshape(b * (length - 1), -1), action)
+        recon = th.cat([feats[:, :1], pred.reshape(b, length - 1, -1)], dim=1)
         return recon, th.as_tensor(lengths)
 
     def _teacher_batch(self) -> tuple[th.Tensor, th.Tensor]:
         states, lengths = pad_windows(self._teacher_windows(self.disc_batch_size))
-        return th.as_tensor(states, device=self.device), th.as_tensor(lengths)
+        s = th.as_tensor(states, device=self.device)
+        b, length = s.shape[:2]
+        feats = self._features(s.reshape(b * length, *s.shape[2:])).reshape(b, length, -1)
+        return feats, th.as_tensor(lengths)
 
     def discriminator_step(self) -> dict[str, float]:
         """One D update on a few teacher and student sequences (Eq. 1, max over D).
@@ -330,7 +360,7 @@ class SAIL(LfOAlgorithm):
         The trajectory is cut into consecutive windows of ``disc_seq_len`` transitions; every
         transition gets the probability of its window's G-reconstructed sequence.
         """
-        obs = trajectory.obs.reshape(len(trajectory.obs), -1)
+        obs = self._window_states(trajectory.obs)
         starts = range(0, len(trajectory), self.disc_seq_len)
         windows = [obs[k : k + self.disc_seq_len + 1] for k in starts]
         self.discriminator.eval()
