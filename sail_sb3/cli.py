@@ -4,7 +4,7 @@
 sail-sb3 teacher  --env ENV [--kind auto|trained|scripted] [--train] [--cache-dir DIR]
                   [--episodes 100] [--seed S] [--timesteps N]
 sail-sb3 collect  --env ENV --n N --out PATH [--kind ...] [--format auto|npz|imitation]
-                  [--seed 0] [--cache-dir DIR]
+                  [--seed 0] [--cache-dir DIR] [--video [--fps 30]]
 sail-sb3 train    --env ENV --demos PATH --timesteps N --out MODEL [--algo sail|bco|iupe]
                   [--seed 0] [--n-envs 1] [--kwargs JSON] [--verbose 0]
 sail-sb3 evaluate --env ENV (--model PATH.zip [--algo NAME] | --teacher) [--kind ...]
@@ -45,6 +45,7 @@ class CLIError(Exception):
 USER_ERRORS: tuple[type[Exception], ...] = (
     CLIError,
     FileNotFoundError,
+    FileExistsError,  # e.g. collect --video into a directory that already holds videos
     ValueError,  # includes sail_sb3.demos.DemonstrationError
     ImportError,
     gym.error.Error,
@@ -141,8 +142,11 @@ def _load_teacher(env_id: str, kind: str, cache_dir: Path | None) -> Any:
 
 def _describe_teacher(teacher: Any, env_id: str, cache_dir: Path | None) -> str:
     """Where a loaded teacher came from: ``scripted (...)`` or the zip path."""
+    from sail_sb3.envs.pixels import StateTeacher
     from sail_sb3.teachers import ScriptedTeacher, committed_teacher_dir, teacher_path
 
+    if isinstance(teacher, StateTeacher):
+        return f"privileged state teacher ({teacher.name})"
     if isinstance(teacher, ScriptedTeacher):
         return f"scripted ({teacher.name})"
     candidates = [teacher_path(env_id, cache_dir)]
@@ -254,7 +258,10 @@ def _add_collect(subparsers: Any) -> None:
         help="save teacher demonstrations",
         description="Roll out N complete teacher episodes on ENV (episode i reset with seed "
         "SEED + i, below the evaluation seeds) and save them (observations, actions, rewards, "
-        "terminal flags).",
+        "terminal flags), or with --video record them as videos. Pixel envs (PixelCartPole-v1, "
+        "PixelMountainCar-v0) are run by the state env's teacher acting on the hidden state "
+        "(--kind auto picks the scripted one there: the trained ones act every step and lose "
+        "at the pixel envs' action repeat).",
     )
     parser.add_argument(
         "--n", type=_positive_int, required=True, metavar="N", help="number of trajectories"
@@ -264,7 +271,8 @@ def _add_collect(subparsers: Any) -> None:
         type=Path,
         required=True,
         metavar="PATH",
-        help="output: an .npz file, or a directory in imitation's format",
+        help="output: an .npz file, or a directory in imitation's format; with --video, the "
+        "directory of the videos",
     )
     parser.add_argument(
         "--format",
@@ -281,6 +289,20 @@ def _add_collect(subparsers: Any) -> None:
         metavar="S",
         help="seed of the first episode",
     )
+    parser.add_argument(
+        "--video",
+        action="store_true",
+        help="record the episodes instead as lossless videos PATH/episode_000.mp4, ... of the "
+        "rendered RGB frames (reset frame + one per step; needs the video extra); load them "
+        "with load_demonstrations(PATH, observation_space=..., frames=...)",
+    )
+    parser.add_argument(
+        "--fps",
+        type=_positive_int,
+        default=None,
+        metavar="F",
+        help="frames per second of the videos (with --video; default: 30)",
+    )
     parser.set_defaults(func=_cmd_collect)
 
 
@@ -290,6 +312,10 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     from sail_sb3.demos import collect_trajectories, save_demonstrations
 
     env_id = _check_env(args.env)
+    if args.video:
+        return _collect_videos(args, env_id)
+    if args.fps is not None:
+        raise CLIError("--fps only applies with --video")
     if args.format == "imitation" or (args.format == "auto" and args.out.suffix.lower() != ".npz"):
         from sail_sb3.common.compat import imitation_available
 
@@ -307,6 +333,48 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     print(
         f"saved {len(trajectories)} trajectories ({n_transitions} transitions, return "
         f"{returns.mean():.2f} ± {returns.std():.2f}) of teacher {source} to {path}"
+    )
+    return 0
+
+
+def _collect_videos(args: argparse.Namespace, env_id: str) -> int:
+    import numpy as np
+
+    from sail_sb3.demos import collect_trajectories
+    from sail_sb3.demos.video import video_files
+    from sail_sb3.envs.pixels import find_pixel_wrapper
+
+    if args.format != "auto":
+        raise CLIError("--format does not apply with --video (PATH is a directory of videos)")
+    if args.out.suffix.lower() == ".npz":
+        raise CLIError(f"with --video, --out is a directory of videos, not a file: {args.out}")
+    teacher = _load_teacher(env_id, args.kind, args.cache_dir)
+    source = _describe_teacher(teacher, env_id, args.cache_dir)
+    env = gym.make(env_id, render_mode="rgb_array")
+    try:
+        trajectories = collect_trajectories(
+            teacher,
+            env,
+            args.n,
+            seed=args.seed,
+            progress_bar=True,
+            video_dir=args.out,
+            video_fps=30 if args.fps is None else args.fps,
+        )
+        try:
+            frames = repr(find_pixel_wrapper(env).frame_processing)
+        except ValueError:
+            frames = "FrameProcessing(size=(H, W), grayscale=..., n_stack=...)"
+    finally:
+        env.close()
+    returns = np.array([float(np.sum(t.rews)) for t in trajectories])
+    n_transitions = sum(len(t.obs) - 1 for t in trajectories)
+    names = [f.name for f in video_files(args.out)]
+    print(
+        f"saved {len(trajectories)} episodes ({n_transitions} transitions, return "
+        f"{returns.mean():.2f} ± {returns.std():.2f}) of teacher {source} as videos "
+        f"{args.out}/{names[0]} .. {names[-1]}; load with load_demonstrations({str(args.out)!r}, "
+        f"observation_space=env.observation_space, frames={frames})"
     )
     return 0
 

@@ -134,7 +134,9 @@ def evaluate(
 
     Args:
         model: anything with SB3's ``predict(obs, state, episode_start, deterministic)``: an SB3
-            or ``sail_sb3`` model, a policy, a teacher, :class:`RandomPolicy`.
+            or ``sail_sb3`` model, a policy, a teacher, :class:`RandomPolicy`. A teacher with a
+            ``bind_env(env)`` method (the privileged teachers of the pixel envs, which act on
+            the env's hidden state) is bound to the evaluation env first.
         env_id: environment id (resolved with :func:`~sail_sb3.common.compat.resolve_env_id`).
         n_episodes: number of evaluation episodes.
         seed: first evaluation seed; must be at least :data:`EVAL_SEED`.
@@ -158,6 +160,11 @@ def evaluate(
             "used in training"
         )
     venv = make_eval_env(env_id, n_envs=n_envs, seed=seed)
+    if callable(getattr(model, "bind_env", None)):  # a privileged teacher (pixel envs)
+        if n_envs != 1:
+            venv.close()
+            raise ValueError(f"{model!r} acts on its env's hidden state: evaluate it with n_envs=1")
+        model = model.bind_env(venv.envs[0])  # type: ignore[attr-defined]
     try:
         returns, lengths = evaluate_policy(
             model,

@@ -37,6 +37,8 @@ import numpy as np
 
 from sail_sb3.common.compat import canonical_env_name, make_env, resolve_env_id
 from sail_sb3.common.zoo import PPO_CARTPOLE, LinearSchedule
+from sail_sb3.envs.dot import moving_dot_controller
+from sail_sb3.envs.pixels import PIXEL_STATE_ENVS, StateTeacher
 
 __all__ = [
     "SB3_ALGOS",
@@ -401,6 +403,9 @@ def inverted_pendulum_controller(obs: np.ndarray) -> np.ndarray:
     return np.array([np.clip(force, -3.0, 3.0)], dtype=np.float32)
 
 
+#: Prefix of the pixel MiniGrid ids, whose teacher reads the grid (:mod:`sail_sb3.envs.minigrid`).
+MINIGRID_PREFIX = "PixelMiniGrid-"
+
 _SCRIPTED: dict[str, tuple[Callable[[np.ndarray], Any], str]] = {
     "CartPole-v1": (cartpole_controller, "LQR-like linear state feedback"),
     "MountainCar-v0": (mountain_car_controller, "velocity bang-bang, position-chosen first push"),
@@ -417,6 +422,8 @@ _SCRIPTED: dict[str, tuple[Callable[[np.ndarray], Any], str]] = {
     ),
     # MuJoCo (the ``mujoco`` extra): building the teacher makes the environment.
     "InvertedPendulum": (inverted_pendulum_controller, "LQR linear state feedback"),
+    # Image task (sail_sb3.envs.dot): the controller reads the dot and target off the frame.
+    "MovingDot-v0": (moving_dot_controller, "optimal: rows then columns towards the target"),
 }
 
 
@@ -879,6 +886,8 @@ def auto_teacher_kind(
     Raises:
         FileNotFoundError: when there is neither a trained zip nor a scripted teacher.
     """
+    if env_id in PIXEL_STATE_ENVS or env_id.startswith(MINIGRID_PREFIX):
+        return "scripted"  # see load_teacher
     name = canonical_env_name(resolve_env_id(env_id))
     if any(c.is_file() for c in _trained_candidates(name, cache_dir)):
         return "trained"
@@ -907,8 +916,24 @@ def load_teacher(
         train_if_missing: with ``kind="trained"`` or ``"auto"``, train (and cache) the teacher
             when no zip is found instead of failing / falling back.
 
+    Pixel env ids (``PixelCartPole-v1``, ``PixelMountainCar-v0``: the keys of
+    :data:`sail_sb3.envs.pixels.PIXEL_STATE_ENVS`) get the teacher of the state env they render
+    wrapped in an unbound :class:`~sail_sb3.envs.pixels.StateTeacher`, a privileged teacher
+    acting on the env's hidden state: :func:`sail_sb3.demos.collect_trajectories` binds it to
+    the env it rolls out (it cannot act on an env it is not bound to, so it cannot be passed
+    to :func:`sail_sb3.evaluation.evaluate`). For them ``"auto"`` means ``"scripted"``: the
+    trained teachers act every step, and lose at the pixel envs' action repeat (the shipped
+    CartPole PPO: 486 mean return at ``frame_skip=2``, 85 at 4, where the scripted one scores
+    500; see :mod:`sail_sb3.envs.pixels`); ``"trained"`` still gives the state env's trained
+    teacher.
+
+    ``PixelMiniGrid-*`` ids get the shortest-path teacher, unbound
+    (:class:`~sail_sb3.envs.minigrid.UnboundMiniGridTeacher`), bound the same way.
+
     Returns:
-        Something with SB3's ``predict``: an SB3 model or a :class:`ScriptedTeacher`.
+        Something with SB3's ``predict``: an SB3 model, a :class:`ScriptedTeacher`, or for a
+        pixel env id an unbound :class:`~sail_sb3.envs.pixels.StateTeacher` /
+        :class:`~sail_sb3.envs.minigrid.UnboundMiniGridTeacher`.
 
     Raises:
         ValueError: on an unknown ``kind``, or ``kind="scripted"`` without a scripted teacher.
@@ -918,6 +943,20 @@ def load_teacher(
     """
     if kind not in ("auto", "trained", "scripted"):
         raise ValueError(f"kind must be 'auto', 'trained' or 'scripted', got {kind!r}")
+    if env_id.startswith(MINIGRID_PREFIX):
+        if kind == "trained":
+            raise ValueError(f"no trained teacher for {env_id!r}: use kind='scripted'")
+        from sail_sb3.envs.minigrid import UnboundMiniGridTeacher
+
+        return UnboundMiniGridTeacher()
+    if env_id in PIXEL_STATE_ENVS:
+        state_env = PIXEL_STATE_ENVS[env_id]
+        inner_kind: Literal["trained", "scripted"] = "trained" if kind == "trained" else "scripted"
+        inner = load_teacher(
+            state_env, kind=inner_kind, cache_dir=cache_dir, train_if_missing=train_if_missing
+        )
+        described = f"scripted ({inner.name})" if isinstance(inner, ScriptedTeacher) else "trained"
+        return StateTeacher(inner, name=f"{state_env} {described}, on the hidden state")
     if kind == "scripted":
         return scripted_teacher(env_id)
     name = canonical_env_name(resolve_env_id(env_id))

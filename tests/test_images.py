@@ -170,3 +170,33 @@ def test_dict_observations_are_refused():
 def test_cnn_policy_on_vector_observations_is_refused():
     with pytest.raises((AssertionError, ValueError, TypeError), match="image|NatureCNN|channel"):
         BCO("CnnPolicy", "CartPole-v1", seed=0)
+
+
+def test_sail_reads_video_demonstrations_with_the_envs_frame_processing(tmp_path):
+    """Videos of a pixel env become exactly its (transposed) observations inside the model."""
+    import gymnasium as gym
+
+    from sail_sb3.teachers import load_teacher
+
+    env = gym.make("PixelCartPole-v1")
+    trajs = collect_trajectories(
+        load_teacher("PixelCartPole-v1"), env, 2, seed=0, video_dir=tmp_path / "videos"
+    )
+    model = BCO("CnnPolicy", "PixelCartPole-v1", tmp_path / "videos", seed=0)
+    assert model.observation_space.shape == (4, 64, 64)
+    for loaded, online in zip(model.demonstrations.observations, trajs, strict=True):
+        np.testing.assert_array_equal(loaded, online.obs.transpose(0, 3, 1, 2))
+
+
+@pytest.mark.parametrize("env_id", ["PixelCartPole-v1", "PixelMiniGrid-Empty-6x6-v0"])
+def test_privileged_teachers_are_bound_to_the_evaluation_env(env_id):
+    from sail_sb3.evaluation import evaluate
+    from sail_sb3.teachers import load_teacher
+
+    teacher = load_teacher(env_id)
+    with pytest.raises(ValueError, match="not bound"):
+        teacher.predict(np.zeros((1, 4, 64, 64), dtype=np.uint8))
+    result = evaluate(teacher, env_id, n_episodes=3)
+    assert result.mean_return >= (500 if env_id == "PixelCartPole-v1" else 0.9)
+    with pytest.raises(ValueError, match="n_envs=1"):
+        evaluate(teacher, env_id, n_episodes=2, n_envs=2)

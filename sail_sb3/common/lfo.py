@@ -35,7 +35,7 @@ from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm, maybe_make_env
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.preprocessing import is_image_space, is_image_space_channels_first
+from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.torch_layers import NatureCNN
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import safe_mean
@@ -57,6 +57,7 @@ from sail_sb3.common.checkpoints import (
     same_space,
     saved_data,
 )
+from sail_sb3.common.images import env_frame_processing, is_video_source, load_for_space
 from sail_sb3.common.networks import InverseDynamicsModel
 from sail_sb3.common.policies import LfOCnnPolicy, LfOPolicy, space_to_dict
 from sail_sb3.common.validation import (
@@ -65,7 +66,7 @@ from sail_sb3.common.validation import (
     check_positive_number,
     check_probability,
 )
-from sail_sb3.demos import StateDemonstrations, load_demonstrations
+from sail_sb3.demos import StateDemonstrations
 from sail_sb3.version import __version__
 
 __all__ = [
@@ -464,9 +465,13 @@ class LfOAlgorithm(BaseAlgorithm):
         The policy's input standardisation is fitted on the teacher's states the first time
         demonstrations are set (a loaded model keeps its own). Image demonstrations may come
         channel-last, as rendered (the env's layout before SB3's ``VecTransposeImage``): they
-        are transposed the way the env's observations are.
+        are transposed the way the env's observations are. Videos (a file, or a directory of
+        one file per episode) become observations with the env's own
+        :class:`~sail_sb3.envs.pixels.FrameProcessing` when it is a pixel env (resize,
+        grayscale, frame stack), so they match its frames.
         """
-        demos = self._load_demonstrations(demonstrations)
+        frames = env_frame_processing(self.env) if is_video_source(demonstrations) else None
+        demos = load_for_space(demonstrations, self.observation_space, frames=frames)
         self.demonstrations = demos
         obs, next_obs = demos.transitions()
         # float32 vectors (MuJoCo: float64), uint8 images
@@ -475,26 +480,6 @@ class LfOAlgorithm(BaseAlgorithm):
         if not self.policy.input_normalizer_fitted:
             self.policy.fit_input_normalizer(self._teacher[0])
         self._on_demonstrations_set()
-
-    def _load_demonstrations(self, demonstrations: Any) -> StateDemonstrations:
-        """Demonstrations validated against the observation space; channel-last image
-        demonstrations for a channel-first (transposed) space are validated against the
-        channel-last layout, then transposed like the env's frames."""
-        space = self.observation_space
-        if not (self.image_observations and is_image_space_channels_first(space)):
-            return load_demonstrations(demonstrations, observation_space=space)
-        c, h, w = space.shape
-        last = spaces.Box(0, 255, (h, w, c), dtype=np.uint8)
-        demos = load_demonstrations(demonstrations)
-        if demos.observations[0].shape[1:] != last.shape:
-            return load_demonstrations(demos, observation_space=space)
-        demos = load_demonstrations(demos, observation_space=last)
-        return StateDemonstrations(
-            observations=tuple(
-                np.ascontiguousarray(o.transpose(0, 3, 1, 2)) for o in demos.observations
-            ),
-            terminal=tuple(demos.terminal),
-        )
 
     def _on_demonstrations_set(self) -> None:
         """Hook: called after new demonstrations are validated."""

@@ -12,12 +12,19 @@ LfO algorithms never read the teacher's actions: what they consume is a
 * a path to a directory written by ``imitation.data.serialize.save`` (HuggingFace ``datasets``
   format; needs ``imitation``) or to an ``.npz`` file in the format below;
 * a sequence of per-episode observation arrays, each ``(T_i + 1, *obs_shape)`` (observation-only
-  input, e.g. video frames turned into vectors); such episodes count as terminal.
+  input, e.g. video frames turned into vectors); such episodes count as terminal;
+* a path to a video file (``.mp4``, ``.mkv``, ``.avi``, ``.mov``, ``.webm``, ``.gif``: one
+  episode) or to a directory of video files (one episode each, in file-name order): the frames
+  are processed and stacked by a :class:`~sail_sb3.envs.pixels.FrameProcessing` (argument
+  ``frames=``) as the pixel env does online; the episodes count as terminal
+  (:mod:`sail_sb3.demos.video`, ``video`` extra). :func:`collect_trajectories` records such
+  videos with ``video_dir=``.
 
 Every input is checked, and a bad one raises :class:`DemonstrationError` naming the problem.
 Nothing is silently dropped, reshaped or cast: the only conversion is the ``same_kind`` cast of
 the observations to ``observation_space.dtype`` when a space is given (e.g. float64 to float32).
-Without a space, observations keep their dtype.
+Without a space, observations keep their dtype; image observations stay ``uint8`` (a ``uint8``
+space keeps them ``uint8``; float observations are refused for it, never cast).
 
 The core works without ``imitation``; everything ``imitation``-specific is imported lazily.
 
@@ -48,14 +55,19 @@ from sail_sb3.demos.errors import ACCEPTED_SOURCES as ACCEPTED_SOURCES
 from sail_sb3.demos.errors import DemonstrationError
 from sail_sb3.demos.loaders import load_demonstrations
 from sail_sb3.demos.types import StateDemonstrations, Trajectory
+from sail_sb3.demos.video import VideoWriter, read_video, video_demonstrations, write_video
 from sail_sb3.demos.writers import observation_only, save_demonstrations
 
 __all__ = [
     "DemonstrationError",
     "StateDemonstrations",
     "Trajectory",
+    "VideoWriter",
     "collect_trajectories",
     "load_demonstrations",
     "observation_only",
+    "read_video",
     "save_demonstrations",
+    "video_demonstrations",
+    "write_video",
 ]

@@ -13,15 +13,17 @@ class DemonstrationError(ValueError):
 ACCEPTED_SOURCES = (
     "a StateDemonstrations; a sequence of imitation Trajectory/TrajectoryWithRew or "
     "sail_sb3.demos.Trajectory objects; imitation Transitions; a path (str or PathLike) to a "
-    "directory saved by imitation.data.serialize.save or to an .npz file; a sequence of "
-    "per-episode observation arrays of shape (T+1, *obs_shape)"
+    "directory saved by imitation.data.serialize.save, to an .npz file, to a video file "
+    "(.mp4, .mkv, .avi, .mov, .webm, .gif: one episode) or to a directory of video files (one "
+    "episode each); a sequence of per-episode observation arrays of shape (T+1, *obs_shape)"
 )
 
 #: File formats :func:`load_demonstrations` reads, for error messages.
 ACCEPTED_FILES = (
     "an .npz file with an 'obs' array (and 'lengths'), an .npz of per-episode arrays "
-    "('obs_0', 'obs_1', ... or 'arr_0', 'arr_1', ...), or a directory written by "
-    "imitation.data.serialize.save"
+    "('obs_0', 'obs_1', ... or 'arr_0', 'arr_1', ...), a directory written by "
+    "imitation.data.serialize.save, a video file (.mp4, .mkv, .avi, .mov, .webm, .gif) or a "
+    "directory of video files (one episode each, in file-name order)"
 )
 
 

@@ -7,7 +7,9 @@ module is a thin ``sail_sb3``-shaped constructor around ``imitation``'s
     BasicRewardNet(obs_space, act_space, use_state=True, use_action=False,
                    use_next_state=True, normalize_input_layer=RunningNorm)
 
-and an SB3 on-policy generator (PPO by default, rl-zoo3's CartPole settings).
+and an SB3 on-policy generator (PPO by default, rl-zoo3's CartPole settings). On image
+observations the discriminator is imitation's ``CnnRewardNet`` on ``(s, s')`` instead, and
+the generator takes ``"CnnPolicy"``.
 
 ``imitation`` is optional (it pins the compat stack: gymnasium 0.29, SB3 2.2): this module
 imports without it and :class:`GAIfO` raises an ``ImportError`` naming
@@ -29,8 +31,9 @@ from typing import Any, TypeVar
 import numpy as np
 
 from sail_sb3.common.compat import imitation_available, resolve_env_id
+from sail_sb3.common.images import load_for_space
 from sail_sb3.common.zoo import PPO_CARTPOLE
-from sail_sb3.demos import StateDemonstrations, load_demonstrations
+from sail_sb3.demos import StateDemonstrations
 
 __all__ = ["GAIFO", "GAIfO", "load_generator", "placeholder_transitions"]
 
@@ -136,7 +139,7 @@ class GAIfO:
     rollout reaching ``total_timesteps``, so :attr:`num_timesteps` >= ``total_timesteps``.
 
     Args:
-        policy: the generator's SB3 policy (``"MlpPolicy"``).
+        policy: the generator's SB3 policy (``"MlpPolicy"``; ``"CnnPolicy"`` for images).
         env: env id (``n_envs`` copies are made with ``make_vec_env`` and seeded with
             ``seed``), a gymnasium env or a VecEnv.
         demonstrations: the teacher's demonstrations, anything
@@ -201,13 +204,17 @@ class GAIfO:
     ) -> None:
         _require_imitation()
         from imitation.algorithms.adversarial.gail import GAIL
-        from imitation.rewards.reward_nets import BasicRewardNet
+        from imitation.rewards.reward_nets import BasicRewardNet, CnnRewardNet
         from imitation.util import logger as imit_logger
         from imitation.util.networks import RunningNorm
         from stable_baselines3 import PPO
         from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.preprocessing import (
+            is_image_space,
+            is_image_space_channels_first,
+        )
         from stable_baselines3.common.utils import set_random_seed
-        from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+        from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecTransposeImage
 
         if demonstrations is None:
             raise ValueError(
@@ -226,9 +233,12 @@ class GAIfO:
         self.seed = seed
         self.verbose = int(verbose)
         self.allow_variable_horizon = bool(allow_variable_horizon)
-        self.demonstrations = load_demonstrations(
-            demonstrations, observation_space=venv.observation_space
-        )
+        obs_space = venv.observation_space
+        if is_image_space(obs_space) and not is_image_space_channels_first(obs_space):  # type: ignore[arg-type]
+            # imitation hands raw buffer frames to the policy: transpose once, up front.
+            venv = VecTransposeImage(venv)
+            self.env = venv
+        self.demonstrations = load_for_space(demonstrations, venv.observation_space)
         expert = self._expert_transitions(demonstrations, venv.action_space)
 
         kwargs: dict[str, Any] = dict(DEFAULT_PPO_KWARGS) if algo_cls is PPO else {}
@@ -236,16 +246,29 @@ class GAIfO:
         self.gen_algo = algo_cls(
             policy, venv, seed=seed, verbose=self.verbose, device=device, **kwargs
         )
-        net_kwargs: dict[str, Any] = dict(normalize_input_layer=RunningNorm)
-        net_kwargs.update(reward_net_kwargs or {})
-        self.reward_net = BasicRewardNet(
-            venv.observation_space,
-            venv.action_space,
-            use_state=True,
-            use_action=self.use_action,
-            use_next_state=True,
-            **net_kwargs,
-        )
+        obs_space = venv.observation_space
+        if is_image_space(obs_space, check_channels=False):  # channel-first here
+            # Frames: imitation's CNN reward net on (s, s'), pixels scaled to [0, 1].
+            self.reward_net = CnnRewardNet(
+                obs_space,
+                venv.action_space,
+                use_state=True,
+                use_action=self.use_action,
+                use_next_state=True,
+                hwc_format=False,
+                **dict(reward_net_kwargs or {}),
+            )
+        else:
+            net_kwargs: dict[str, Any] = dict(normalize_input_layer=RunningNorm)
+            net_kwargs.update(reward_net_kwargs or {})
+            self.reward_net = BasicRewardNet(
+                obs_space,
+                venv.action_space,
+                use_state=True,
+                use_action=self.use_action,
+                use_next_state=True,
+                **net_kwargs,
+            )
         if tensorboard_log is None:
             folder = tempfile.mkdtemp(prefix="sail_sb3_gaifo_")
             weakref.finalize(self, shutil.rmtree, folder, ignore_errors=True)
