@@ -88,6 +88,7 @@ nav:
       - Evaluation and P: guide/evaluation.md
       - Swapping SAIL in for BC or GAIL: guide/imitation.md
       - Continuous actions: guide/continuous.md
+      - Learning from video: guide/video.md
   - Algorithms:
       - SAIL: algorithms/sail.md
       - BCO: algorithms/bco.md
@@ -102,6 +103,7 @@ nav:
       - LfOAlgorithm: api/lfo.md
       - LfOPolicy: api/policies.md
       - Action heads: api/actions.md
+      - Image environments: api/envs.md
       - Networks: api/networks.md
       - Buffers: api/buffers.md
       - Demonstrations: api/demos.md

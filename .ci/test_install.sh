@@ -10,7 +10,7 @@ trap 'rm -rf "$work"' EXIT
 "$PYTHON" -m pip wheel . --no-deps -q -w "$work/dist"
 wheel="$(ls "$work"/dist/sail_sb3-*.whl)"
 torch_spec="$("$PYTHON" .ci/torch_spec.py)"
-for extras in "" "box2d" "mujoco" "imitation,box2d"; do
+for extras in "" "box2d" "mujoco" "imitation,box2d" "video,minigrid"; do
   echo "== pip install \"sail-sb3${extras:+[$extras]}\" (the wheel, fresh venv) =="
   venv="$work/venv-${extras//,/-}"
   "$PYTHON" -m venv "$venv"

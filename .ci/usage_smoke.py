@@ -1,11 +1,13 @@
 """The README's Usage snippet with a short budget, run inside a fresh install of the wheel.
 
-Usage: python usage_smoke.py EXTRAS   (EXTRAS: "", "box2d", "mujoco" or "imitation,box2d")
+Usage: python usage_smoke.py EXTRAS   (EXTRAS: "", "box2d", "mujoco", "imitation,box2d" or
+"video,minigrid")
 
 Checks what a pip user meets: the shipped (trained) teacher is found outside a checkout, SAIL
 trains, saves, loads and is evaluated; with box2d LunarLander runs, with mujoco
 InvertedPendulum; with imitation, Acrobot demonstrations (which crash gymnasium 0.29 under
-numpy 2) are collected and imitation's BC trains on them.
+numpy 2) are collected and imitation's BC trains on them; with video and minigrid, PixelCartPole
+teacher videos are recorded and SAIL's CnnPolicy trains on them, and the MiniGrid teacher runs.
 """
 
 from __future__ import annotations
@@ -73,4 +75,32 @@ if "imitation" in extras:
     )
     learner.train(n_batches=10)
     print(f"Acrobot: {len(trajs)} demonstrations, imitation's BC trained on them")
+if "video" in extras:
+    import gymnasium as gym
+    import numpy as np
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = gym.make("PixelCartPole-v1")
+        online = collect_trajectories(load_teacher("PixelCartPole-v1"), env, 1, video_dir=tmp)
+        pixel = SAIL(
+            "CnnPolicy",
+            "PixelCartPole-v1",
+            demonstrations=tmp,
+            seed=0,
+            n_random_steps=200,
+            n_steps=100,
+            idm_gradient_steps=2,
+            policy_gradient_steps=2,
+        )
+        frames = pixel.demonstrations.observations[0]
+        np.testing.assert_array_equal(frames, online[0].obs.transpose(0, 3, 1, 2))
+        pixel.learn(total_timesteps=400)
+    print(f"PixelCartPole: a {len(frames)}-frame video read back exactly; SAIL CnnPolicy trained")
+
+if "minigrid" in extras:
+    trajs = collect_trajectories(
+        load_teacher("PixelMiniGrid-DoorKey-5x5-v0"), "PixelMiniGrid-DoorKey-5x5-v0", 1
+    )
+    assert trajs[0].terminal, "the shortest-path teacher reaches the goal"
+    print(f"PixelMiniGrid-DoorKey-5x5: {len(trajs[0].acts)} teacher steps to the goal")
 print("usage smoke test passed")

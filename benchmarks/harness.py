@@ -11,6 +11,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import resource
+import sys
 import time
 from collections.abc import Iterable
 from pathlib import Path
@@ -91,8 +93,13 @@ def prepare(
     return {"demos": str(demo_path), "full": str(full_path), **refs}
 
 
-def load_transitions_with_actions(path: str | Path) -> Any:
+def load_transitions_with_actions(path: str | Path, *, channel_first: bool = False) -> Any:
     """imitation ``Transitions`` with the teacher's actions, read back from a "full" npz.
+
+    Args:
+        path: the npz.
+        channel_first: transpose image observations ``(H, W, C)`` to ``(C, H, W)``, the
+            layout of SB3's CNN policies (``VecTransposeImage``).
 
     Raises:
         ValueError: if the file holds no ``acts`` (an observation-only file).
@@ -104,6 +111,8 @@ def load_transitions_with_actions(path: str | Path) -> Any:
             raise ValueError(f"{path} holds no teacher actions ('acts')")
         obs, acts, lengths = data["obs"], data["acts"], data["lengths"]
         terminal = data["terminal"] if "terminal" in data else np.ones(len(lengths), bool)
+    if channel_first:
+        obs = np.ascontiguousarray(obs.transpose(0, 3, 1, 2))
     starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     cur = np.concatenate([np.arange(s, s + n - 1) for s, n in zip(starts, lengths, strict=True)])
     dones = np.zeros(len(cur), dtype=bool)
@@ -126,13 +135,20 @@ def _gail_with_actions() -> type[Any]:
         use_action = True
 
         def _expert_transitions(self, demonstrations: Any, action_space: Any) -> Any:
-            return load_transitions_with_actions(demonstrations)
+            from stable_baselines3.common.preprocessing import is_image_space
+
+            # GAIfO transposes an image env (VecTransposeImage); the npz holds it as rendered
+            image = is_image_space(self.env.observation_space, check_channels=False)
+            return load_transitions_with_actions(demonstrations, channel_first=image)
 
     return GAILWithActions
 
 
 class _BC:
-    """imitation's BC on the teacher's (observation, action) pairs; no env steps."""
+    """imitation's BC on the teacher's (observation, action) pairs; no env steps.
+
+    On image observations its policy is SB3's ``ActorCriticCnnPolicy`` (NatureCNN) on the
+    channel-first frames, as SB3 builds it for a CNN (``policy="CnnPolicy"``)."""
 
     num_timesteps = 0
 
@@ -143,6 +159,7 @@ class _BC:
         seed: int,
         n_batches: int = 3000,
         net_arch: list[int] | None = None,
+        policy: str = "MlpPolicy",
         **kwargs: Any,
     ):
         import tempfile
@@ -154,9 +171,23 @@ class _BC:
 
         torch.manual_seed(seed)
         self._logdir = tempfile.TemporaryDirectory(prefix="sail_sb3_bc_")
+        from stable_baselines3.common.vec_env import VecTransposeImage
+
         e = gym.make(resolve_env_id(env))
         self.n_batches = int(n_batches)
-        if net_arch is not None:  # imitation's FeedForward32Policy, another width
+        obs_space = e.observation_space
+        image = policy == "CnnPolicy"
+        if image:
+            from stable_baselines3.common.policies import ActorCriticCnnPolicy
+
+            obs_space = VecTransposeImage.transpose_space(obs_space)  # type: ignore[arg-type]
+            kwargs["policy"] = ActorCriticCnnPolicy(
+                obs_space,
+                e.action_space,
+                lr_schedule=lambda _: torch.finfo(torch.float32).max,  # BC's own optimiser
+                **({"net_arch": list(net_arch)} if net_arch is not None else {}),
+            )
+        elif net_arch is not None:  # imitation's FeedForward32Policy, another width
             from stable_baselines3.common.policies import ActorCriticPolicy
 
             kwargs["policy"] = ActorCriticPolicy(
@@ -166,9 +197,9 @@ class _BC:
                 net_arch=list(net_arch),
             )
         self.trainer = bc.BC(
-            observation_space=e.observation_space,
+            observation_space=obs_space,
             action_space=e.action_space,
-            demonstrations=load_transitions_with_actions(full),
+            demonstrations=load_transitions_with_actions(full, channel_first=image),
             rng=np.random.default_rng(seed),
             custom_logger=imit_logger.configure(self._logdir.name, []),
             **kwargs,
@@ -194,6 +225,7 @@ def _make_algo(cell: Cell, demos: Any, prepared: dict[str, Any] | None = None) -
 
     kwargs = dict(cell.kwargs)
     if cell.algo == "bc":
+        # BC takes policy= itself
         assert prepared is not None
         return _BC(cell.env, prepared["full"], cell.seed, **kwargs)
     if cell.algo in ("gaifo", "gail"):
@@ -204,8 +236,9 @@ def _make_algo(cell: Cell, demos: Any, prepared: dict[str, Any] | None = None) -
         demos = prepared["full"]
     else:
         cls = getattr(sail_sb3, cell.algo.upper())
+    policy = kwargs.pop("policy", "MlpPolicy")  # "CnnPolicy" on image envs
     return cls(
-        "MlpPolicy",
+        policy,
         resolve_env_id(cell.env),
         demonstrations=demos,
         seed=cell.seed,
@@ -287,6 +320,8 @@ def run_cell(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
         "d_accuracy": _stat(stats, "discriminator_accuracy"),
         "g_loss": _stat(stats, "generator_loss"),
         "teacher_std": prepared.get("teacher_std"),
+        # the worker's peak resident memory (one cell per worker process, see run_cells)
+        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "curve": curve,
         "train_history": _thin(history) if history else None,
         "versions": versions(),
@@ -354,7 +389,9 @@ def run_cells(
             except Exception as exc:  # one failed cell must not stop a long grid
                 done(job[0], None, exc)
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # a fresh process per cell (Python >= 3.11): each record's peak_rss_mb is its own
+        fresh = {"max_tasks_per_child": 1} if sys.version_info >= (3, 11) else {}
+        with ProcessPoolExecutor(max_workers=workers, **fresh) as pool:  # type: ignore[arg-type]
             futures = {pool.submit(_worker, job): job[0] for job in jobs}
             for future in as_completed(futures):
                 error = future.exception()

@@ -29,6 +29,7 @@ from benchmarks.harness import RESULTS_DIR, prepare
 from sail_sb3 import SAIL
 from sail_sb3.common.compat import cpu_model, versions
 from sail_sb3.demos import load_demonstrations
+from sail_sb3.teachers import auto_teacher_kind
 
 
 def rss_mib() -> float:
@@ -95,6 +96,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--env", default="CartPole-v1")
     parser.add_argument("--timesteps", type=int, default=1_000_000)
     parser.add_argument("--demos", type=int, default=25)
+    parser.add_argument("--policy", default="MlpPolicy", help="MlpPolicy, or CnnPolicy on frames")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--variant", default="default", help="name of the configuration")
     parser.add_argument("--kwargs", default="{}", help="JSON of SAIL constructor arguments")
@@ -112,9 +114,9 @@ def main(argv: list[str] | None = None) -> None:
         return
     kwargs: dict[str, Any] = json.loads(args.kwargs)
 
-    prepared = prepare(args.env, args.demos, "trained", 10, args.cache)
+    prepared = prepare(args.env, args.demos, auto_teacher_kind(args.env), 10, args.cache)
     demos = load_demonstrations(prepared["demos"])
-    model = SAIL("MlpPolicy", args.env, demonstrations=demos, seed=args.seed, **kwargs)
+    model = SAIL(args.policy, args.env, demonstrations=demos, seed=args.seed, **kwargs)
     # the buffers' preallocated arrays (touched lazily, so RSS grows while they fill)
     bound = (model.idm_buffer.obs.nbytes * 2 + model.idm_buffer.acts.nbytes) / 2**20
     recorder = RSSRecorder()
@@ -130,8 +132,10 @@ def main(argv: list[str] | None = None) -> None:
         "seed": args.seed,
         "variant": args.variant,
         "kwargs": kwargs,
-        "idm_buffer_size": model.idm_buffer_size,
-        "replay_buffer_size": model.replay_buffer_size,
+        "policy": args.policy,
+        "obs_dtype": str(model.idm_buffer.obs.dtype),
+        "idm_buffer_size": model.idm_buffer.capacity,
+        "replay_buffer_size": model.replay_buffer.capacity,
         "idm_buffer_bound_mib": round(bound, 2),
         "train_wall_s": round(wall, 1),
         **{k: round(v, 2) for k, v in summary.items()},

@@ -30,6 +30,11 @@ Profiles:
   trajectories for every algorithm, Table II for SAIL at 1, 25, 50, 75, 100; SAIL/IUPE get
   30k env steps (60k on LunarLander), GAIL/GAIfO the same (equal-budget) and 80k (120k)
   (own-budget).
+* ``images``: image observations (issue "Learning from video"): MovingDot-v0,
+  PixelMiniGrid-Empty-6x6-v0, PixelMiniGrid-DoorKey-5x5-v0 and PixelCartPole-v1, 25 teacher
+  trajectories (recorded frames), 5 seeds, 100 held-out episodes; SAIL/IUPE/BCO with
+  ``CnnPolicy``, imitation's BC with SB3's ``ActorCriticCnnPolicy`` (with actions) and GAIfO
+  with a CNN discriminator; each record carries its wall time and peak memory.
 * ``continuous``: Box actions (issue "Continuous actions"): Pendulum-v1,
   MountainCarContinuous-v0, LunarLanderContinuous and InvertedPendulum (``mujoco`` extra),
   5 seeds, 100 held-out episodes; 4 teacher
@@ -76,7 +81,18 @@ N_ACTIONS = {
     "MountainCarContinuous-v0": 1,
     "LunarLanderContinuous": 2,
     "InvertedPendulum": 1,
+    "MovingDot-v0": 5,
+    "PixelCartPole-v1": 2,
+    "PixelMiniGrid-Empty-6x6-v0": 3,
+    "PixelMiniGrid-DoorKey-5x5-v0": 5,
 }
+#: Image-observation environments of the ``images`` profile (:mod:`sail_sb3.envs`).
+IMAGE_ENVS = (
+    "MovingDot-v0",
+    "PixelMiniGrid-Empty-6x6-v0",
+    "PixelMiniGrid-DoorKey-5x5-v0",
+    "PixelCartPole-v1",
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -247,6 +263,64 @@ PROFILES["continuous"] = Profile(
 #: hours on 2 workers.
 CONTINUOUS_ESTIMATE = "200 cells, about 9 hours with --workers 2"
 
+#: The LfO algorithms on frames: CnnPolicy (NatureCNN), M's siamese NatureCNN encoder, and
+#: fewer gradient steps per iteration than on vectors (a CNN step costs ~50x an MLP's on 2
+#: cores) over longer rollout phases.
+IMAGE_LFO: dict[str, Any] = {
+    "policy": "CnnPolicy",
+    "n_steps": 4096,
+    "policy_gradient_steps": 200,
+    "idm_gradient_steps": 200,
+}
+
+PROFILES["images"] = Profile(
+    envs=IMAGE_ENVS,
+    algos=("sail", "bco", "iupe", "bc", "gaifo"),
+    seeds=5,
+    demos=(25,),
+    baseline_demos=(25,),
+    lfo_budget={
+        "MovingDot-v0": 30_000,
+        "PixelMiniGrid-Empty-6x6-v0": 50_000,
+        "PixelMiniGrid-DoorKey-5x5-v0": 100_000,
+        "PixelCartPole-v1": 300_000,
+    },
+    adversarial_budget={
+        "MovingDot-v0": 150_000,
+        "PixelMiniGrid-Empty-6x6-v0": 250_000,
+        "PixelMiniGrid-DoorKey-5x5-v0": 500_000,
+        "PixelCartPole-v1": 1_500_000,
+    },
+    adversarial_label="5x-budget",
+    bco_random_per_action=5000,
+    kwargs={
+        "sail": dict(IMAGE_LFO),
+        "iupe": dict(IMAGE_LFO),
+        "bco": {"policy": "CnnPolicy"},
+        "bc": {"policy": "CnnPolicy", "n_batches": 3000},
+        # rl-zoo3's Atari PPO settings (hyperparams/ppo.yml) for the CNN generator
+        "gaifo": {
+            "policy": "CnnPolicy",
+            "n_envs": 8,
+            "gen_kwargs": {
+                "n_steps": 128,
+                "n_epochs": 4,
+                "batch_size": 256,
+                "learning_rate": 2.5e-4,
+                "clip_range": 0.1,
+                "vf_coef": 0.5,
+                "ent_coef": 0.01,
+            },
+        },
+    },
+    eval_episodes=100,
+    curve_freq=10_000,
+    curve_episodes=10,
+)
+
+#: The images profile's size (measured per cell in the records: train_wall_s, peak_rss_mb).
+IMAGES_ESTIMATE = "see benchmarks/README.md: run subsets with --algos/--envs/--seeds"
+
 
 def _csv(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
@@ -343,6 +417,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--out", type=Path, default=None, help="JSONL results file")
     parser.add_argument("--dry-run", action="store_true", help="list the cells, run nothing")
+    parser.add_argument(
+        "--variant",
+        default=None,
+        help="name of a configuration variant: its cells get this label (in the key) and the "
+        "--set constructor arguments on top of the profile's (sail, iupe and bco cells only)",
+    )
+    parser.add_argument(
+        "--set",
+        default="{}",
+        dest="set_kwargs",
+        help="JSON constructor arguments for --variant, e.g. '{\"adversarial_loss\": false}'",
+    )
     args = parser.parse_args(argv)
 
     profile = PROFILES[args.profile]
@@ -371,6 +457,17 @@ def main(argv: list[str] | None = None) -> int:
         eval_episodes=args.episodes,
     )
     cells = [_bco_kwargs(c) for c in cells]
+    extra = json.loads(args.set_kwargs)
+    if extra and not args.variant:
+        parser.error("--set needs --variant (its cells must not share the default cells' keys)")
+    if args.variant:
+        cells = [c for c in cells if c.algo in ("sail", "iupe", "bco")]
+        cells = [
+            dataclasses.replace(
+                c, variant=args.variant, kwargs=tuple(sorted({**dict(c.kwargs), **extra}.items()))
+            )
+            for c in cells
+        ]
     out = args.out or RESULTS_DIR / (
         "grid.jsonl" if args.profile == "paper" else f"grid-{args.profile}.jsonl"
     )

@@ -72,6 +72,8 @@ TEACHER_BANDS: dict[str, float] = {
     "LunarLanderContinuous": 230.0,
     # MuJoCo (``pip install "sail-sb3[mujoco]"``): the maximum return, 1000 steps of +1.
     "InvertedPendulum": 1000.0,
+    # Image task: the optimal controller's mean over the 100 held-out episodes is -2.45.
+    "MovingDot-v0": -2.5,
 }
 
 #: Environment variable naming the directory of trained teachers.

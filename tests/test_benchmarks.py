@@ -171,3 +171,43 @@ def test_memory_benchmark_records_rss_per_rollout(tmp_path) -> None:
     assert record["samples"][-1]["idm_buffer"] <= record["idm_buffer_size"]
     table = (tmp_path / "memory-t.md").read_text()
     assert "| env steps | wall s | RSS MiB |" in table and f"{steps[-1]:,}" in table
+
+
+def test_images_profile_runs_cnn_cells(tmp_path) -> None:
+    """The images profile's cells build CNN models end to end (MovingDot, budgets cut)."""
+    import dataclasses
+
+    algos = ["sail", "bco", "bc"] if imitation_available() else ["sail", "bco"]
+    cells = run.build_cells(
+        run.PROFILES["images"],
+        algos=algos,
+        envs=["MovingDot-v0"],
+        seeds=1,
+        demos=[25],
+        teacher="scripted",
+        eval_episodes=3,
+    )
+    assert all(dict(c.kwargs)["policy"] == "CnnPolicy" for c in cells)
+    tiny = {"n_random_steps": 500, "n_steps": 250, "policy_gradient_steps": 5}
+    cells = [
+        dataclasses.replace(
+            c,
+            timesteps=0 if c.algo == "bc" else 1000,
+            curve_freq=0,
+            kwargs=tuple(
+                sorted(
+                    {**dict(c.kwargs), "n_batches": 5}.items()
+                    if c.algo == "bc"
+                    else {**dict(c.kwargs), **tiny, "idm_gradient_steps": 5}.items()
+                )
+            ),
+        )
+        for c in cells
+    ]
+    out = tmp_path / "images.jsonl"
+    run_cells(cells, out, workers=1)
+    records = {r["algo"]: r for r in load_records(out)}
+    assert set(records) == set(algos)
+    for r in records.values():
+        assert np.isfinite(r["p"]) and r["peak_rss_mb"] > 0
+        assert r["teacher_return"] > r["random_return"]

@@ -219,7 +219,10 @@ def test_api_reference_documents_every_public_object(site: Path) -> None:
         "api/bco": ["sail_sb3.bco.bco.BCO"],
         "api/iupe": ["sail_sb3.iupe.iupe.IUPE", "sail_sb3.iupe.goals.goal_for"],
         "api/lfo": ["sail_sb3.common.lfo.LfOAlgorithm", "sail_sb3.common.lfo.LfOAlgorithm.load"],
-        "api/policies": ["sail_sb3.common.policies.LfOPolicy"],
+        "api/policies": [
+            "sail_sb3.common.policies.LfOPolicy",
+            "sail_sb3.common.policies.LfOCnnPolicy",
+        ],
         "api/networks": [
             "sail_sb3.common.networks.InverseDynamicsModel",
             "sail_sb3.common.networks.ForwardModel",
@@ -232,6 +235,8 @@ def test_api_reference_documents_every_public_object(site: Path) -> None:
             "sail_sb3.demos.collect_trajectories",
             "sail_sb3.demos.observation_only",
             "sail_sb3.demos.StateDemonstrations",
+            "sail_sb3.demos.read_video",
+            "sail_sb3.demos.video_demonstrations",
         ],
         "api/teachers": ["sail_sb3.teachers.load_teacher", "sail_sb3.teachers.ScriptedTeacher"],
         "api/evaluation": [
@@ -245,6 +250,14 @@ def test_api_reference_documents_every_public_object(site: Path) -> None:
             "sail_sb3.common.actions.CategoricalHead",
             "sail_sb3.common.actions.GaussianHead",
             "sail_sb3.common.actions.make_action_head",
+        ],
+        "api/envs": [
+            "sail_sb3.envs.pixels.FrameProcessing",
+            "sail_sb3.envs.pixels.PixelObservation",
+            "sail_sb3.envs.pixels.StateTeacher",
+            "sail_sb3.envs.dot.MovingDotEnv",
+            "sail_sb3.envs.minigrid.minigrid_teacher",
+            "sail_sb3.common.images.load_for_space",
         ],
     }
     for page, ids in expected.items():

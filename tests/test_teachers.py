@@ -58,6 +58,7 @@ def test_bands_cover_the_paper_and_continuous_environments() -> None:
         "MountainCarContinuous-v0": 90.0,
         "LunarLanderContinuous": 230.0,
         "InvertedPendulum": 1000.0,
+        "MovingDot-v0": -2.5,
     }
     assert set(PAPER_ENVS) <= set(TEACHER_CONFIGS) <= set(TEACHER_BANDS)
     assert TEACHER_CONFIGS["Pendulum-v1"].algo == "SAC"
@@ -86,6 +87,8 @@ def test_scripted_classic_control_reaches_band(name: str) -> None:
 
 def test_scripted_teachers_available() -> None:
     assert available_scripted_teachers() == sorted(TEACHER_BANDS)
+    dot = evaluate(scripted_teacher("MovingDot-v0"), "MovingDot-v0", n_episodes=N_EPISODES)
+    assert dot.mean_return >= TEACHER_BANDS["MovingDot-v0"]  # optimal, from the pixels alone
     teacher = scripted_teacher(resolve_env_id("LunarLander"))
     assert isinstance(teacher, ScriptedTeacher)
     assert teacher.env_id == resolve_env_id("LunarLander")
