@@ -385,7 +385,8 @@ def run_cells(
     if workers <= 1:  # in this process: same records, simpler tracebacks
         for job in jobs:
             try:
-                done(job[0], _worker(job), None)
+                # the driver's peak so far, not this cell's own
+                done(job[0], {**_worker(job), "peak_rss_scope": "driver"}, None)
             except Exception as exc:  # one failed cell must not stop a long grid
                 done(job[0], None, exc)
     else:
@@ -395,7 +396,9 @@ def run_cells(
             futures = {pool.submit(_worker, job): job[0] for job in jobs}
             for future in as_completed(futures):
                 error = future.exception()
-                done(futures[future], None if error else future.result(), error)
+                scope = "cell" if fresh else "worker"  # a fresh process per cell, or reused
+                record = None if error else {**future.result(), "peak_rss_scope": scope}
+                done(futures[future], record, error)
     if failures:
         keys = ", ".join(k for k, _ in failures)
         raise RuntimeError(

@@ -321,6 +321,34 @@ def efficiency_table(records: list[dict[str, Any]], n: int) -> list[str]:
     return lines
 
 
+def cost_table(records: list[dict[str, Any]]) -> list[str]:
+    """Per env and algorithm: P, training wall time and peak memory of each run's process.
+
+    ``peak_rss_mb`` is the resident-memory high-water mark of the worker process that ran the
+    cell; only records with ``peak_rss_scope == "cell"`` (one fresh process per cell:
+    ``--workers`` >= 2) are shown, as in-process runs record the driver's peak so far.
+    """
+    rows = [
+        "| env | algorithm | trajectories | runs | P mean ± std | train wall s (mean) | "
+        "peak RSS MiB (max) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    groups = _groups(records)
+    for env in _envs(records):
+        for (algo, variant, e, n), rs in sorted(groups.items()):
+            if e != env:
+                continue
+            p = [r["p"] for r in rs]
+            walls = [r["train_wall_s"] for r in rs if r.get("train_wall_s") is not None]
+            rss = [r["peak_rss_mb"] for r in rs if r.get("peak_rss_scope") == "cell"]
+            rows.append(
+                f"| {env} | {_label(algo, variant)} | {n} | {len(rs)} | "
+                f"{_fmt(_mean(p))} ± {_fmt(_std(p))} | {_fmt(_mean(walls), 0)} | "
+                f"{_fmt(max(rss) if rss else None, 0)} |"
+            )
+    return rows
+
+
 def _mean_curve(rs: list[dict[str, Any]], field: str) -> tuple[np.ndarray, np.ndarray]:
     """Mean of ``field`` over runs at each curve point index (points are at fixed steps)."""
     by_step: dict[int, list[tuple[float, float]]] = defaultdict(list)
@@ -477,6 +505,20 @@ def render(results: Path, out: Path) -> str:
         "seeds) with P at or above the level; `x SAIL`: the ratio of medians to SAIL's. A run "
         "that never got there is counted in `runs` only; BC and BCO have no curve.",
         "",
+        *(
+            [
+                "## Cost: training time and peak memory",
+                "",
+                *cost_table(records),
+                "",
+                "Training wall time excludes evaluation; peak RSS is the resident-memory "
+                "high-water mark of the process that ran the cell (runs made in one process "
+                "with others, `--workers 1`, show `-`).",
+                "",
+            ]
+            if any("peak_rss_mb" in r for r in records)
+            else []
+        ),
         "## Plots",
         "",
         *plot_lines,

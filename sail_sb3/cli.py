@@ -6,7 +6,8 @@ sail-sb3 teacher  --env ENV [--kind auto|trained|scripted] [--train] [--cache-di
 sail-sb3 collect  --env ENV --n N --out PATH [--kind ...] [--format auto|npz|imitation]
                   [--seed 0] [--cache-dir DIR] [--video [--fps 30]]
 sail-sb3 train    --env ENV --demos PATH --timesteps N --out MODEL [--algo sail|bco|iupe]
-                  [--seed 0] [--n-envs 1] [--kwargs JSON] [--verbose 0]
+                  [--policy auto|MlpPolicy|CnnPolicy] [--seed 0] [--n-envs 1] [--kwargs JSON]
+                  [--verbose 0]
 sail-sb3 evaluate --env ENV (--model PATH.zip [--algo NAME] | --teacher) [--kind ...]
                   [--cache-dir DIR] [--episodes 100] [--json OUT]
 sail-sb3 --version
@@ -544,7 +545,8 @@ def _add_train(subparsers: Any) -> None:
         type=Path,
         required=True,
         metavar="PATH",
-        help="demonstrations: .npz file or imitation dataset directory",
+        help="demonstrations: .npz file, imitation dataset directory, or a video file / "
+        "directory of videos (pixel envs: read with the env's own frame processing)",
     )
     parser.add_argument(
         "--timesteps",
@@ -561,6 +563,12 @@ def _add_train(subparsers: Any) -> None:
         help="where to save the trained model (SB3 zip)",
     )
     parser.add_argument("--algo", choices=LFO_ALGOS, default="sail", help="algorithm to train")
+    parser.add_argument(
+        "--policy",
+        choices=("auto", "MlpPolicy", "CnnPolicy"),
+        default="auto",
+        help="policy: auto (default) is CnnPolicy on image observations, else MlpPolicy",
+    )
     parser.add_argument(
         "--seed",
         type=_non_negative_int,
@@ -605,11 +613,17 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise CLIError("--kwargs must be a JSON object")
     if not args.demos.exists():
         raise FileNotFoundError(f"demonstrations not found: {args.demos}")
+    from stable_baselines3.common.preprocessing import is_image_space
+
     cls = known_algorithms()[args.algo]
     env = make_vec_env(resolve_env_id(env_id), n_envs=args.n_envs, seed=args.seed)
+    policy = args.policy
+    if policy == "auto":
+        image = is_image_space(env.observation_space, check_channels=False)
+        policy = "CnnPolicy" if image else "MlpPolicy"
     try:
         model = cls(
-            "MlpPolicy",
+            policy,
             env,
             demonstrations=args.demos,
             seed=args.seed,

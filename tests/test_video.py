@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -289,3 +290,23 @@ def test_cli_collect_video(tmp_path: Path, capsys: pytest.CaptureFixture) -> Non
     saved = load_demonstrations(tmp_path / "d.npz", observation_space=env.observation_space)
     assert saved.obs_shape == (64, 64, 4) and saved.observations[0].dtype == np.uint8
     env.close()
+
+
+def test_cli_trains_a_cnn_policy_from_a_directory_of_videos(tmp_path):
+    """collect --video, then train on the videos: the CnnPolicy is picked for the pixel env."""
+    from sail_sb3.cli import main
+    from sail_sb3.sail import SAIL
+
+    videos = tmp_path / "videos"
+    assert (
+        main(["collect", "--env", "PixelCartPole-v1", "--n", "1", "--out", str(videos), "--video"])
+        == 0
+    )
+    tiny = json.dumps(
+        {"n_random_steps": 200, "n_steps": 100, "idm_gradient_steps": 2, "policy_gradient_steps": 2}
+    )
+    argv = ["train", "--env", "PixelCartPole-v1", "--demos", str(videos), "--timesteps", "300"]
+    assert main([*argv, "--out", str(tmp_path / "m.zip"), "--kwargs", tiny]) == 0
+    model = SAIL.load(tmp_path / "m.zip")
+    assert type(model.policy).__name__ == "LfOCnnPolicy"
+    assert model.observation_space.shape == (4, 64, 64)
