@@ -418,6 +418,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="JSONL results file")
     parser.add_argument("--dry-run", action="store_true", help="list the cells, run nothing")
     parser.add_argument(
+        "--budget",
+        default="all",
+        choices=["all", "equal-budget"],
+        help="GAIL/GAIfO cells: both budgets (default) or only the equal budget (SAIL's)",
+    )
+    parser.add_argument(
         "--variant",
         default=None,
         help="name of a configuration variant: its cells get this label (in the key) and the "
@@ -457,6 +463,8 @@ def main(argv: list[str] | None = None) -> int:
         eval_episodes=args.episodes,
     )
     cells = [_bco_kwargs(c) for c in cells]
+    if args.budget == "equal-budget":
+        cells = [c for c in cells if c.algo not in ("gaifo", "gail") or c.variant == args.budget]
     extra = json.loads(args.set_kwargs)
     if extra and not args.variant:
         parser.error("--set needs --variant (its cells must not share the default cells' keys)")
