@@ -371,7 +371,9 @@ def _colours(groups: dict[tuple[str, str, str, int], list[dict]]) -> dict[str, A
     return {label: cycle(i % 10) for i, label in enumerate(labels)}
 
 
-def plots(records: list[dict[str, Any]], out_dir: Path, n: int | None) -> list[Path]:
+def plots(
+    records: list[dict[str, Any]], out_dir: Path, n: int | None, prefix: str = ""
+) -> list[Path]:
     """P against env steps per env (all algorithms); D accuracy / G loss where recorded."""
     import matplotlib
 
@@ -407,7 +409,7 @@ def plots(records: list[dict[str, Any]], out_dir: Path, n: int | None) -> list[P
         ax.set_ylabel("P (curve: held-out curve seeds; star: final, evaluation seeds)")
         ax.set_title(f"{e}: P against env steps" + (f" ({n} trajectories)" if n else ""))
         ax.legend(fontsize=7)
-        path = out_dir / f"p_vs_steps_{e}.png"
+        path = out_dir / f"{prefix}p_vs_steps_{e}.png"
         fig.tight_layout()
         fig.savefig(path, dpi=100)
         plt.close(fig)
@@ -440,7 +442,7 @@ def plots(records: list[dict[str, Any]], out_dir: Path, n: int | None) -> list[P
             for a in axes:
                 a.set_xlabel("env steps")
                 a.legend(fontsize=7)
-            path = out_dir / f"d_g_{e}.png"
+            path = out_dir / f"{prefix}d_g_{e}.png"
             fig.tight_layout()
             fig.savefig(path, dpi=100)
             plt.close(fig)
@@ -458,7 +460,9 @@ def render(results: Path, out: Path) -> str:
     assert n is not None
     t1, words = table1(records, n)
     try:
-        pngs = plots(records, out.parent, n)
+        # report.md keeps the plain names; other reports beside it prefix theirs (no clashes)
+        prefix = "" if out.name == "report.md" else f"{out.stem}-"
+        pngs = plots(records, out.parent, n, prefix)
         plot_lines = [f"![{p.stem}]({p.name})" for p in pngs]
     except ImportError:  # matplotlib is optional (installed on the compat stack)
         plot_lines = ["matplotlib is not installed: no plots (`pip install matplotlib`)."]

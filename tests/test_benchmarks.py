@@ -85,6 +85,9 @@ def test_report_renders_tables_and_plots(smoke, tmp_path) -> None:
         assert title in text
     assert "| SAIL |" in text
     assert "49.44" in text  # a paper reference number (Table III, CartPole), next to ours
+    # every record carries its process's peak memory; in-process runs (--workers 1) show "-"
+    assert "## Cost: training time and peak memory" in text
+    assert all(r["peak_rss_scope"] == "driver" for r in load_records(smoke))
     pytest.importorskip("matplotlib")
     pngs = sorted(tmp_path.glob("*.png"))
     assert any(p.name.startswith("p_vs_steps_CartPole") for p in pngs)
