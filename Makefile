@@ -2,8 +2,8 @@
 # Each creates the virtual environment it needs (.venv-compat, .venv-latest) on first use.
 PYTHON ?= python3
 STACKS := compat latest
-EXTRAS_compat := dev,box2d,contrib,imitation,mujoco,video,minigrid
-EXTRAS_latest := dev,box2d,contrib,docs,mujoco,video,minigrid
+EXTRAS_compat := dev,box2d,contrib,imitation,mujoco,video,minigrid,ray,stats
+EXTRAS_latest := dev,box2d,contrib,docs,mujoco,video,minigrid,stats
 PYTEST_ARGS ?=
 
 .PHONY: demo test test-compat test-latest test-install lint docs docs-serve clean

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
 from sail_sb3.common.compat import versions
 
@@ -173,7 +174,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--demos", type=int, default=4, help="teacher trajectories")
     parser.add_argument("--timesteps", type=int, default=50_000, help="SAIL env steps")
     parser.add_argument("--episodes", type=int, default=100, help="held-out episodes")
-    parser.add_argument("--workers", type=int, default=1, help="parallel SAIL cells")
+    add_executor_args(parser)
     parser.add_argument("--skip-sail", action="store_true", help="only the labelled part")
     parser.add_argument(
         "--teacher", default="scripted", choices=["scripted", "trained"], help="teacher kind"
@@ -229,7 +230,7 @@ def main(argv: list[str] | None = None) -> None:
             for loss in LOSSES
             for seed in range(args.seeds)
         ]
-        run_cells(cells, args.out, workers=args.workers)
+        run_cells(cells, args.out, executor=executor_from_args(args))
     records = load_records(args.out)
     command = shlex.join(sys.argv[1:] if argv is None else argv)
     lines = [

@@ -2,8 +2,10 @@
 
 A *cell* is (algorithm, variant, env, seed, number of teacher trajectories, budget). Its record
 holds AER and P on held-out evaluation seeds, the references they are relative to, env steps
-and wall time, the final training statistics, versions and CPU model. Finished cells are found
-in the JSONL file and skipped, so every benchmark is resumable after a crash.
+and wall time, the final training statistics, versions and CPU model, and the git commit of
+the code that made it (``code``: ``commit``, ``dirty``). Finished cells are found in the JSONL
+file and skipped, so every benchmark is resumable after a crash. Where the cells run (this
+process, local processes, a Ray cluster) is an executor's job: :mod:`benchmarks.executors`.
 """
 
 from __future__ import annotations
@@ -16,10 +18,18 @@ import sys
 import time
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from benchmarks.records import (
+    append_record,
+    code_version,
+    failures_path,
+    finished_keys,
+    load_records,  # noqa: F401  (re-exported: the benchmarks read records through here)
+    repair,
+)
 from sail_sb3.common.compat import canonical_env_name, resolve_env_id, versions
 from sail_sb3.demos import collect_trajectories, load_demonstrations, save_demonstrations
 from sail_sb3.evaluation import EVAL_SEED, evaluate, performance, random_return
@@ -28,6 +38,9 @@ from sail_sb3.teachers import load_teacher
 #: First seed of the learning-curve evaluations: held out of training, and disjoint from the
 #: final evaluation episodes (which start at ``EVAL_SEED``).
 CURVE_SEED = EVAL_SEED + 500_000
+
+if TYPE_CHECKING:
+    from benchmarks.executors import Executor
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
@@ -56,6 +69,18 @@ class Cell:
         )
 
 
+def prepare_paths(
+    env: str, n_demos: int, teacher_kind: str, eval_episodes: int, cache: Path
+) -> dict[str, str]:
+    """Where :func:`prepare` caches a key's files: ``demos``, ``full`` and ``refs``."""
+    name = canonical_env_name(env)
+    return {
+        "demos": str(cache / f"{name}-{teacher_kind}-{n_demos}.npz"),
+        "full": str(cache / f"{name}-{teacher_kind}-{n_demos}-full.npz"),
+        "refs": str(cache / f"{name}-{teacher_kind}-refs-{eval_episodes}.json"),
+    }
+
+
 def prepare(
     env: str, n_demos: int, teacher_kind: str, eval_episodes: int, cache: Path
 ) -> dict[str, Any]:
@@ -66,10 +91,8 @@ def prepare(
     learn from actions) read ``"full"``; both files hold the same episodes.
     """
     cache.mkdir(parents=True, exist_ok=True)
-    name = canonical_env_name(env)
-    demo_path = cache / f"{name}-{teacher_kind}-{n_demos}.npz"
-    full_path = cache / f"{name}-{teacher_kind}-{n_demos}-full.npz"
-    ref_path = cache / f"{name}-{teacher_kind}-refs-{eval_episodes}.json"
+    paths = prepare_paths(env, n_demos, teacher_kind, eval_episodes, cache)
+    demo_path, full_path, ref_path = (Path(paths[k]) for k in ("demos", "full", "refs"))
     teacher = load_teacher(env, kind=teacher_kind)  # type: ignore[arg-type]
     if not demo_path.exists() or not full_path.exists():
         trajectories = collect_trajectories(teacher, env, n_demos, seed=0)
@@ -336,75 +359,126 @@ def _thin(history: list[dict[str, float]], n: int = 100) -> list[dict[str, float
     return [history[i] for i in idx]
 
 
-def finished_keys(path: Path) -> set[str]:
-    """Keys of the cells already recorded in ``path``."""
-    if not path.exists():
-        return set()
-    with path.open() as f:
-        return {json.loads(line)["key"] for line in f if line.strip()}
-
-
-def _worker(args: tuple[Cell, dict[str, Any]]) -> dict[str, Any]:
-    return run_cell(*args)
-
-
 def run_cells(
-    cells: Iterable[Cell], out: Path, *, workers: int = 1, cache: Path | None = None
+    cells: Iterable[Cell],
+    out: Path,
+    *,
+    executor: Executor | None = None,
+    workers: int = 1,
+    cache: Path | None = None,
 ) -> list[dict[str, Any]]:
-    """Run the cells not yet in ``out`` (JSONL), ``workers`` processes at a time."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    """Run the cells not yet in ``out`` (JSONL) on ``executor``; returns the new records.
+
+    Args:
+        cells: the grid.
+        out: the results file; cells whose key it holds are skipped (an interrupted grid
+            resumes without running or writing a cell twice).
+        executor: where the cells run (:mod:`benchmarks.executors`); default
+            ``LocalExecutor(workers=workers)``.
+        workers: cells at a time of the default executor.
+        cache: where teacher data is cached (default ``<out's folder>/data``).
+
+    This process alone writes ``out``: one line per finished cell, appended whole (see
+    :mod:`benchmarks.records`), with the git commit of the code that made it. Cells that fail
+    (their code raised, or their worker died more than ``max_retries`` times) go to
+    ``<out>.failures.jsonl`` with the reason; the rest of the grid goes on, and a
+    ``RuntimeError`` naming them is raised at the end.
+    """
+    from benchmarks.executors import Finished, LocalExecutor
 
     out.parent.mkdir(parents=True, exist_ok=True)
     cache = cache or out.parent / "data"
+    executor = executor or LocalExecutor(workers=workers)
+    repair(out)
     done = finished_keys(out)
-    todo = [c for c in cells if c.key not in done]
-    prepared = {
-        (c.env, c.n_demos, c.teacher): prepare(c.env, c.n_demos, c.teacher, c.eval_episodes, cache)
-        for c in todo
-    }
-    jobs = [(c, prepared[(c.env, c.n_demos, c.teacher)]) for c in todo]
+    todo: list[Cell] = []
+    for c in cells:  # each key once, in grid order
+        if c.key not in done:
+            done.add(c.key)
+            todo.append(c)
+    code = code_version()
     records: list[dict[str, Any]] = []
-    failures: list[tuple[str, BaseException]] = []
+    failures: list[str] = []
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-
-    def done(cell: Cell, record: dict[str, Any] | None, error: BaseException | None) -> None:
-        if error is not None:
-            failures.append((cell.key, error))
-            print(f"{cell.key}: FAILED: {type(error).__name__}: {error}", flush=True)
-            return
-        assert record is not None
-        with out.open("a") as f:
-            f.write(json.dumps(record) + "\n")
-        print(
+    progress = _Progress(len(todo), executor.name)
+    for event in executor.run(todo, cache):
+        if not isinstance(event, Finished):
+            progress.started()
+            continue
+        cell = event.cell
+        if event.record is None:
+            failures.append(cell.key)
+            append_record(
+                failures_path(out),
+                {
+                    "key": cell.key,
+                    "error": event.error,
+                    "attempts": event.attempts,
+                    "code": code,
+                    "executor": executor.name,
+                    "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                },
+            )
+            last = (event.error or "").strip().splitlines()[-1:] or ["?"]
+            progress.finished(f"{cell.key}: FAILED after {event.attempts} attempt(s): {last[0]}")
+            continue
+        record = {
+            **event.record,
+            "code": code,
+            "executor": executor.name,
+            "attempts": event.attempts,
+        }
+        append_record(out, record)
+        records.append(record)
+        progress.finished(
             f"{record['key']}: P={record['p']:.3f} AER={record['aer']:.1f} "
             f"steps={record['env_steps']} wall={record['train_wall_s']}s",
-            flush=True,
+            ok=True,
         )
-        records.append(record)
-
-    if workers <= 1:  # in this process: same records, simpler tracebacks
-        for job in jobs:
-            try:
-                # the driver's peak so far, not this cell's own
-                done(job[0], {**_worker(job), "peak_rss_scope": "driver"}, None)
-            except Exception as exc:  # one failed cell must not stop a long grid
-                done(job[0], None, exc)
-    else:
-        # a fresh process per cell (Python >= 3.11): each record's peak_rss_mb is its own
-        fresh = {"max_tasks_per_child": 1} if sys.version_info >= (3, 11) else {}
-        with ProcessPoolExecutor(max_workers=workers, **fresh) as pool:  # type: ignore[arg-type]
-            futures = {pool.submit(_worker, job): job[0] for job in jobs}
-            for future in as_completed(futures):
-                error = future.exception()
-                scope = "cell" if fresh else "worker"  # a fresh process per cell, or reused
-                record = None if error else {**future.result(), "peak_rss_scope": scope}
-                done(futures[future], record, error)
+    progress.close()
     if failures:
-        keys = ", ".join(k for k, _ in failures)
         raise RuntimeError(
-            f"{len(failures)} cell(s) failed (the others were recorded): {keys}"
-        ) from failures[0][1]
+            f"{len(failures)} cell(s) failed (the others were recorded; reasons in "
+            f"{failures_path(out)}): {', '.join(failures)}"
+        )
     return records
+
+
+class _Progress:
+    """Cells done / running / failed with an ETA: a live bar on a terminal, a line per cell."""
+
+    def __init__(self, total: int, backend: str) -> None:
+        from tqdm import tqdm
+
+        self.total, self.done, self.failed, self.running = total, 0, 0, 0
+        self.t0 = time.perf_counter()
+        self.label = "in flight" if backend == "ray" else "running"
+        self.bar = tqdm(total=total, unit="cell", disable=not sys.stderr.isatty() or total == 0)
+
+    def _status(self) -> str:
+        n = self.done + self.failed
+        eta = ""
+        if n:
+            left = (time.perf_counter() - self.t0) / n * (self.total - n)
+            eta = f", ETA {left / 60:.1f} min"
+        return f"[{n}/{self.total} finished, {self.failed} failed, {self.running} {self.label}{eta}]"
+
+    def started(self) -> None:
+        self.running += 1
+        self.bar.set_postfix_str(f"{self.running} {self.label}, {self.failed} failed")
+
+    def finished(self, line: str, ok: bool = False) -> None:
+        self.running -= 1
+        if ok:
+            self.done += 1
+        else:
+            self.failed += 1
+        self.bar.update(1)
+        self.bar.set_postfix_str(f"{self.running} {self.label}, {self.failed} failed")
+        self.bar.write(f"{line} {self._status()}")
+
+    def close(self) -> None:
+        self.bar.close()
 
 
 def summarize(
@@ -434,11 +508,3 @@ def first_reaching(record: dict[str, Any], level: float) -> dict[str, Any] | Non
         if point["p"] >= level:
             return point
     return None
-
-
-def load_records(path: Path) -> list[dict[str, Any]]:
-    """All records of a JSONL results file."""
-    if not path.exists():
-        return []
-    with path.open() as f:
-        return [json.loads(line) for line in f if line.strip()]

@@ -50,11 +50,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
 
+from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
 from sail_sb3.common.compat import canonical_env_name, imitation_available
 from sail_sb3.teachers import auto_teacher_kind
@@ -391,6 +391,28 @@ def _bco_kwargs(cell: Cell) -> Cell:
     return dataclasses.replace(cell, kwargs=tuple(sorted(kwargs.items())))
 
 
+def _tuned(cells: list[Cell], path: Path, parser: argparse.ArgumentParser) -> list[Cell]:
+    """The cells of the yaml's algorithm (its file name: ``sail.yml``) with its kwargs for
+    their env on top, labelled ``tuned``; the profile's budget stays (``n_timesteps`` of the
+    file is not used: budgets are the grid's, the same for every variant)."""
+    from sail_sb3.common.hyperparams import load_hyperparams
+
+    algo = path.stem
+    if algo not in ALGOS:
+        parser.error(f"--hyperparams: the file name must be an algorithm ({list(ALGOS)}.yml)")
+    out = []
+    for c in cells:
+        if c.algo != algo:
+            continue
+        tuned = load_hyperparams(path, env=c.env, algo=algo)
+        tuned.pop("n_timesteps", None)
+        kwargs = tuple(sorted({**dict(c.kwargs), **tuned}.items()))
+        out.append(dataclasses.replace(c, variant="tuned", kwargs=kwargs))
+    if not out:
+        parser.error(f"--hyperparams {path}: no {algo} cells in this grid (see --algos)")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -412,9 +434,6 @@ def main(argv: list[str] | None = None) -> int:
         "Acrobot, LunarLander), else the scripted one (MountainCar)",
     )
     parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes")
-    parser.add_argument(
-        "--workers", type=int, default=os.cpu_count() or 1, help="parallel processes"
-    )
     parser.add_argument("--out", type=Path, default=None, help="JSONL results file")
     parser.add_argument("--dry-run", action="store_true", help="list the cells, run nothing")
     parser.add_argument(
@@ -435,6 +454,15 @@ def main(argv: list[str] | None = None) -> int:
         dest="set_kwargs",
         help="JSON constructor arguments for --variant, e.g. '{\"adversarial_loss\": false}'",
     )
+    parser.add_argument(
+        "--hyperparams",
+        type=Path,
+        default=None,
+        help="rl-zoo3-style yaml (benchmarks.tune's output): its kwargs for each env it names "
+        "go on top of the profile's, for the --algos cells of the file's algorithm "
+        "(sail.yml: sail); the cells get the variant label 'tuned'",
+    )
+    add_executor_args(parser)
     args = parser.parse_args(argv)
 
     profile = PROFILES[args.profile]
@@ -476,6 +504,8 @@ def main(argv: list[str] | None = None) -> int:
             )
             for c in cells
         ]
+    if args.hyperparams:
+        cells = _tuned(cells, args.hyperparams, parser)
     out = args.out or RESULTS_DIR / (
         "grid.jsonl" if args.profile == "paper" else f"grid-{args.profile}.jsonl"
     )
@@ -484,7 +514,7 @@ def main(argv: list[str] | None = None) -> int:
             print(c.key, json.dumps(dict(c.kwargs)))
         print(f"{len(cells)} cells -> {out}")
         return 0
-    run_cells(cells, out, workers=args.workers)
+    run_cells(cells, out, executor=executor_from_args(args))
     print(f"{len(load_records(out))} records in {out}")
     return 0
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import (
     RESULTS_DIR,
     Cell,
@@ -72,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
         help="name of the SAIL configuration (recorded with the results)",
     )
     parser.add_argument("--kwargs", default="{}", help="JSON of SAIL constructor arguments")
-    parser.add_argument("--workers", type=int, default=1, help="parallel processes")
+    add_executor_args(parser)
     parser.add_argument(
         "--out", type=Path, default=RESULTS_DIR / "sail_quality.jsonl", help="JSONL results file"
     )
@@ -96,7 +97,7 @@ def main(argv: list[str] | None = None) -> None:
         for env in envs
         for seed in range(args.seeds)
     ]
-    run_cells(cells, args.out, workers=args.workers)
+    run_cells(cells, args.out, executor=executor_from_args(args))
     records = [r for r in load_records(args.out) if r["n_demos"] == args.demos]
     lines = [
         "| variant | env | teacher | runs | P mean | P std | AER | env steps | train s "

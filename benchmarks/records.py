@@ -1,0 +1,108 @@
+"""JSONL result files: which code made a record, atomic appends, reading back.
+
+The driver of a grid is the only process that writes a results file (the executors hand it
+each finished record). A record is one line, appended with a single ``write`` and flushed to
+disk before the next cell is reported; a line cut short by a crash of the driver (no final
+newline) is dropped when the file is next opened for writing, with a warning, so a file never
+holds a half record after the driver resumes. Cells that failed are written to a sidecar file
+(``<name>.failures.jsonl``): they are not results, and a resumed grid runs them again.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import warnings
+from pathlib import Path
+from typing import Any
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+#: Paths whose changes do not make the tree "dirty" for a record: the results being written.
+_NOT_CODE = (":(exclude)benchmarks/results",)
+
+
+def code_version(repo: Path = REPO_ROOT) -> dict[str, Any]:
+    """The git commit of ``repo`` and whether its tracked files differ from it.
+
+    Returns ``{"commit": <sha or None>, "dirty": <bool or None>}``; ``None`` where ``repo`` is
+    not a git checkout or git is missing (an installed package, a worker node). Changes under
+    ``benchmarks/results`` (the records themselves) do not count as dirty.
+    """
+
+    def git(*args: str) -> str | None:
+        try:
+            out = subprocess.run(
+                ["git", "-C", str(repo), *args],
+                capture_output=True,
+                text=True,
+                timeout=30,
+                check=True,
+            )
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return out.stdout.strip()
+
+    commit = git("rev-parse", "HEAD")
+    if commit is None:
+        return {"commit": None, "dirty": None}
+    status = git("status", "--porcelain", "--untracked-files=no", "--", ".", *_NOT_CODE)
+    return {"commit": commit, "dirty": None if status is None else bool(status)}
+
+
+def failures_path(out: Path) -> Path:
+    """The sidecar file of the cells of ``out`` that failed."""
+    return out.with_name(f"{out.stem}.failures.jsonl")
+
+
+def repair(path: Path) -> int:
+    """Drop a trailing partial line (a write cut short by a crash); returns the bytes dropped."""
+    if not path.exists() or path.stat().st_size == 0:
+        return 0
+    with path.open("rb+") as f:
+        f.seek(-1, os.SEEK_END)
+        if f.read(1) == b"\n":
+            return 0
+        f.seek(0)
+        data = f.read()
+        keep = data.rfind(b"\n") + 1
+        f.truncate(keep)
+    dropped = len(data) - keep
+    warnings.warn(
+        f"{path}: dropped a partial last line of {dropped} bytes (a write cut short)",
+        stacklevel=2,
+    )
+    return dropped
+
+
+def append_record(path: Path, record: dict[str, Any]) -> None:
+    """Append ``record`` to ``path`` as one JSON line: one ``write`` call, then ``fsync``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = (json.dumps(record) + "\n").encode()
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        view = memoryview(data)
+        while view:  # a regular file takes it whole; loop in case a write is ever short
+            view = view[os.write(fd, view) :]
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def load_records(path: Path) -> list[dict[str, Any]]:
+    """All complete records of a JSONL results file (a trailing partial line is skipped)."""
+    if not path.exists():
+        return []
+    records = []
+    with path.open() as f:
+        for line in f:
+            if not line.endswith("\n"):
+                break  # cut short by a crash; repaired on the next write
+            if line.strip():
+                records.append(json.loads(line))
+    return records
+
+
+def finished_keys(path: Path) -> set[str]:
+    """Keys of the cells already recorded in ``path``."""
+    return {r["key"] for r in load_records(path)}

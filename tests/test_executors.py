@@ -1,0 +1,373 @@
+"""Where benchmark cells run: local processes and Ray, retries, resuming, atomic records."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from benchmarks.executors import LocalExecutor, PreparedData, make_executor
+from benchmarks.harness import Cell, prepare, run_cells
+from benchmarks.records import (
+    append_record,
+    code_version,
+    failures_path,
+    load_records,
+    repair,
+)
+
+ROOT = Path(__file__).resolve().parent.parent
+_LFO = dict(n_random_steps=1000, n_steps=500, policy_gradient_steps=20, idm_gradient_steps=20)
+_SAIL = tuple(sorted({**_LFO, "disc_gradient_steps": 2}.items()))
+
+
+def _cells(n: int = 2, timesteps: int = 2000) -> list[Cell]:
+    return [
+        Cell(
+            "sail",
+            "CartPole-v1",
+            seed,
+            3,
+            timesteps,
+            teacher="scripted",
+            kwargs=_SAIL,
+            eval_episodes=5,
+        )
+        for seed in range(n)
+    ]
+
+
+def _by_key(records: list[dict]) -> dict[str, float]:
+    return {r["key"]: r["p"] for r in records}
+
+
+def _children_matching(text: str, parent: int | None = None) -> list[int]:
+    """PIDs of processes whose command line contains ``text`` (children of ``parent``)."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            continue
+        if text in cmdline and (parent is None or ppid == parent):
+            pids.append(int(entry.name))
+    return pids
+
+
+def _kill_first(text: str, parent: int | None, stop: threading.Event, after: float) -> list[int]:
+    """In a thread: SIGKILL the first process matching ``text`` once it has run ``after`` s."""
+    killed: list[int] = []
+
+    def loop() -> None:
+        seen: dict[int, float] = {}
+        while not stop.is_set() and not killed:
+            now = time.monotonic()
+            for pid in _children_matching(text, parent):
+                seen.setdefault(pid, now)
+                if now - seen[pid] >= after:
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
+                    break
+            time.sleep(0.1)
+
+    threading.Thread(target=loop, daemon=True).start()
+    return killed
+
+
+# ------------------------------------------------------------------ records
+
+
+def test_records_carry_the_commit_and_are_appended_whole(tmp_path: Path) -> None:
+    out = tmp_path / "grid.jsonl"
+    (record,) = run_cells(_cells(1), out, cache=tmp_path / "data")
+    head = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert record["code"]["commit"] == head
+    assert isinstance(record["code"]["dirty"], bool)
+    assert record["executor"] == "local" and record["attempts"] == 1
+    assert load_records(out) == [record]
+    assert out.read_text().endswith("\n")
+
+
+def test_code_version_outside_a_checkout(tmp_path: Path) -> None:
+    assert code_version(tmp_path) == {"commit": None, "dirty": None}
+
+
+def test_a_half_written_line_is_dropped_and_the_grid_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "grid.jsonl"
+    cells = _cells(2)
+    first = run_cells(cells[:1], out, cache=tmp_path / "data")
+    with out.open("a") as f:  # a driver killed in the middle of a write
+        f.write('{"key": "sail|default|CartPole-v1|scripted|3|2000|1", "p": 0.')
+    assert [r["key"] for r in load_records(out)] == [first[0]["key"]]  # readers skip it
+    with pytest.warns(UserWarning, match="partial last line"):
+        new = run_cells(cells, out, cache=tmp_path / "data")
+    assert [r["key"] for r in new] == [cells[1].key]
+    lines = out.read_text().splitlines()
+    assert [json.loads(line)["key"] for line in lines] == [c.key for c in cells]
+
+
+def test_repair_and_append_on_a_clean_file(tmp_path: Path) -> None:
+    path = tmp_path / "r.jsonl"
+    append_record(path, {"key": "a"})
+    append_record(path, {"key": "b"})
+    assert repair(path) == 0
+    assert [r["key"] for r in load_records(path)] == ["a", "b"]
+
+
+def test_a_failing_cell_is_recorded_as_failed_and_the_grid_goes_on(tmp_path: Path) -> None:
+    out = tmp_path / "grid.jsonl"
+    good = _cells(1)[0]
+    bad = Cell(
+        "sail",
+        "CartPole-v1",
+        1,
+        3,
+        2000,
+        teacher="scripted",
+        kwargs=(*_SAIL, ("no_such_argument", 1)),
+        eval_episodes=5,
+    )
+    with pytest.raises(RuntimeError, match="1 cell\\(s\\) failed") as info:
+        run_cells([bad, good], out, cache=tmp_path / "data")
+    assert bad.key in str(info.value)
+    assert [r["key"] for r in load_records(out)] == [good.key]
+    (failure,) = load_records(failures_path(out))
+    assert failure["key"] == bad.key and "no_such_argument" in failure["error"]
+    assert failure["attempts"] == 1  # the cell's own error: not retried
+
+
+def test_prepare_runs_once_per_key(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import benchmarks.harness as harness
+
+    calls: list[tuple] = []
+    real = harness.prepare
+
+    def counting(*args: object) -> dict:
+        calls.append(args[:4])
+        return real(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(harness, "prepare", counting)
+    cells = _cells(3, timesteps=1500)
+    run_cells(cells, tmp_path / "g.jsonl", cache=tmp_path / "data")
+    assert calls == [("CartPole-v1", 3, "scripted", 5)]
+
+
+def test_prepared_data_round_trip(tmp_path: Path) -> None:
+    prepared = prepare("CartPole-v1", 2, "scripted", 2, tmp_path / "a")
+    data = PreparedData.from_prepared(prepared)
+    out = data.materialize(tmp_path)
+    assert Path(out["demos"]).read_bytes() == Path(prepared["demos"]).read_bytes()
+    assert Path(out["full"]).read_bytes() == Path(prepared["full"]).read_bytes()
+    assert {k: out[k] for k in ("random", "teacher")} == {
+        k: prepared[k] for k in ("random", "teacher")
+    }
+
+
+# ------------------------------------------------------------ local processes
+
+
+def test_process_pool_gives_the_in_process_records(tmp_path: Path) -> None:
+    cells = _cells(2)
+    inline = run_cells(cells, tmp_path / "a.jsonl", cache=tmp_path / "data")
+    pool = run_cells(
+        cells, tmp_path / "b.jsonl", executor=LocalExecutor(workers=2), cache=tmp_path / "data"
+    )
+    assert _by_key(pool) == _by_key(inline)
+    assert {r["peak_rss_scope"] for r in pool} == {"cell"}
+
+
+def test_a_killed_local_worker_is_retried(tmp_path: Path) -> None:
+    cells = _cells(2, timesteps=20_000)
+    stop = threading.Event()
+    killed = _kill_first("multiprocessing.spawn", os.getpid(), stop, after=3.0)
+    try:
+        records = run_cells(
+            cells, tmp_path / "g.jsonl", executor=LocalExecutor(workers=2), cache=tmp_path / "d"
+        )
+    finally:
+        stop.set()
+    assert killed, "no worker was killed: the cells ended too soon"
+    assert sorted(r["key"] for r in records) == sorted(c.key for c in cells)
+    assert sorted(r["attempts"] for r in records) == [1, 2]
+    assert len(load_records(tmp_path / "g.jsonl")) == 2  # each cell once
+    assert not failures_path(tmp_path / "g.jsonl").exists()
+
+
+def test_a_worker_that_keeps_dying_is_recorded_failed(tmp_path: Path) -> None:
+    cell = _cells(1, timesteps=20_000)[0]
+    stop = threading.Event()
+    out = tmp_path / "g.jsonl"
+    kills: list[int] = []
+
+    def loop() -> None:  # kill every attempt
+        seen: dict[int, float] = {}
+        while not stop.is_set():
+            for pid in _children_matching("multiprocessing.spawn", os.getpid()):
+                if time.monotonic() - seen.setdefault(pid, time.monotonic()) >= 2.0:
+                    os.kill(pid, signal.SIGKILL)
+                    kills.append(pid)
+            time.sleep(0.1)
+
+    threading.Thread(target=loop, daemon=True).start()
+    try:
+        with pytest.raises(RuntimeError, match="1 cell"):
+            run_cells([cell], out, executor=LocalExecutor(workers=2, max_retries=1), cache=tmp_path)
+    finally:
+        stop.set()
+    assert len(kills) == 2
+    (failure,) = load_records(failures_path(out))
+    assert "SIGKILL" in failure["error"] and failure["attempts"] == 2
+    assert load_records(out) == []
+
+
+def test_an_interrupted_driver_resumes_without_duplicates(tmp_path: Path) -> None:
+    out = tmp_path / "grid.jsonl"
+    argv = [
+        sys.executable,
+        "-m",
+        "benchmarks.run",
+        "--profile",
+        "smoke",
+        "--envs",
+        "CartPole-v1",
+        "--algos",
+        "sail,iupe,bco",
+        "--seeds",
+        "2",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+    ]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while len(load_records(out)) < 1 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)  # the driver dies mid-grid
+    proc.wait()
+    before = load_records(out)
+    assert 1 <= len(before) < 6, "the driver finished before it could be interrupted"
+    subprocess.run(argv, cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL)
+    keys = [r["key"] for r in load_records(out)]
+    assert len(keys) == 6 and len(set(keys)) == 6
+    assert keys[: len(before)] == [r["key"] for r in before]
+
+
+def test_executor_options() -> None:
+    import argparse
+
+    from benchmarks.executors import executor_from_args
+
+    args = argparse.Namespace(backend="local", address="auto", workers=1, max_retries=2)
+    with pytest.raises(SystemExit, match="--backend ray"):
+        executor_from_args(args)
+    with pytest.raises(ValueError, match="unknown backend"):
+        make_executor("dask")
+    with pytest.raises(ValueError, match="workers"):
+        LocalExecutor(workers=0)
+
+
+# -------------------------------------------------------------------- Ray
+
+ray = pytest.importorskip("ray", reason="the Ray executor needs the 'ray' extra")
+
+
+@pytest.fixture
+def no_ray_running():
+    yield
+    if ray.is_initialized():
+        ray.shutdown()
+
+
+def test_ray_runs_the_smoke_grid_with_the_local_records(
+    tmp_path: Path, no_ray_running: None
+) -> None:
+    from benchmarks.run import main
+    from sail_sb3.common.compat import imitation_available
+
+    algos = "sail,iupe,bco" + (",bc,gaifo" if imitation_available() else "")
+    argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", algos, "--workers", "2"]
+    assert main([*argv, "--out", str(tmp_path / "local.jsonl")]) == 0
+    # the teacher data is computed once per key by a Ray task, and cached by the driver
+    (tmp_path / "data").rename(tmp_path / "local-data")
+    assert main([*argv, "--backend", "ray", "--out", str(tmp_path / "ray.jsonl")]) == 0
+    local, remote = load_records(tmp_path / "local.jsonl"), load_records(tmp_path / "ray.jsonl")
+    assert len(local) == len(remote) >= 4
+    assert _by_key(remote) == _by_key(local)
+    assert all(r["executor"] == "ray" and r["ray_node_id"] for r in remote)
+    assert sorted(p.name for p in (tmp_path / "data").iterdir()) == sorted(
+        p.name for p in (tmp_path / "local-data").iterdir()
+    )
+    assert not ray.is_initialized()  # the executor shut down the instance it started
+
+
+def test_a_killed_ray_worker_is_retried(tmp_path: Path, no_ray_running: None) -> None:
+    cells = _cells(2, timesteps=20_000)
+    stop = threading.Event()
+    killed = _kill_first("ray::_ray_cell", None, stop, after=3.0)
+    try:
+        records = run_cells(
+            cells, tmp_path / "g.jsonl", executor=make_executor("ray", workers=2), cache=tmp_path
+        )
+    finally:
+        stop.set()
+    assert killed, "no Ray worker was killed: the cells ended too soon"
+    assert sorted(r["key"] for r in records) == sorted(c.key for c in cells)
+    assert sorted(r["attempts"] for r in records) == [1, 2]
+    assert len(load_records(tmp_path / "g.jsonl")) == 2
+
+
+def _ray_node(*args: str, log: Path) -> subprocess.Popen:
+    ray_bin = Path(sys.executable).with_name("ray")
+    cmd = [str(ray_bin), "start", "--block", "--disable-usage-stats", "--num-cpus=1", *args]
+    return subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT)
+
+
+def test_a_two_node_cluster_runs_cells_on_both_nodes(tmp_path: Path, no_ray_running: None) -> None:
+    port = 6400 + os.getpid() % 500
+    address = f"127.0.0.1:{port}"
+    head = _ray_node(
+        "--head",
+        "--node-ip-address=127.0.0.1",
+        f"--port={port}",
+        "--include-dashboard=false",
+        log=tmp_path / "head.log",
+    )
+    nodes = [head]
+    try:
+        time.sleep(5)
+        nodes.append(
+            _ray_node(f"--address={address}", "--node-ip-address=127.0.0.1", log=tmp_path / "n.log")
+        )
+        deadline = time.monotonic() + 60
+        ray.init(address=address, log_to_driver=False)
+        while len([n for n in ray.nodes() if n["Alive"]]) < 2 and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert len([n for n in ray.nodes() if n["Alive"]]) == 2
+        ray.shutdown()
+        cells = _cells(2, timesteps=4000)
+        records = run_cells(
+            cells,
+            tmp_path / "g.jsonl",
+            executor=make_executor("ray", address=address),
+            cache=tmp_path / "data",
+        )
+        assert len(records) == 2
+        assert len({r["ray_node_id"] for r in records}) == 2  # one cell per 1-CPU node
+    finally:
+        for node in reversed(nodes):
+            node.terminate()
+            node.wait(timeout=60)
