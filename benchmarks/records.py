@@ -18,16 +18,24 @@ from pathlib import Path
 from typing import Any
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-#: Paths whose changes do not make the tree "dirty" for a record: the results being written.
-_NOT_CODE = (":(exclude)benchmarks/results",)
+#: What counts as "the code" of a record (the results being written do not): a commit that
+#: changed only other files (results, docs, tests) makes the same numbers.
+CODE_PATHS = (
+    "sail_sb3",
+    "benchmarks",
+    "pyproject.toml",
+    "requirements",
+    ":(exclude)benchmarks/results",
+    ":(exclude,glob)**/*.md",
+)
 
 
 def code_version(repo: Path = REPO_ROOT) -> dict[str, Any]:
     """The git commit of ``repo`` and whether its tracked files differ from it.
 
     Returns ``{"commit": <sha or None>, "dirty": <bool or None>}``; ``None`` where ``repo`` is
-    not a git checkout or git is missing (an installed package, a worker node). Changes under
-    ``benchmarks/results`` (the records themselves) do not count as dirty.
+    not a git checkout or git is missing (an installed package, a worker node). Only changes to
+    :data:`CODE_PATHS` count as dirty (not the records being written, docs or tests).
     """
 
     def git(*args: str) -> str | None:
@@ -46,8 +54,27 @@ def code_version(repo: Path = REPO_ROOT) -> dict[str, Any]:
     commit = git("rev-parse", "HEAD")
     if commit is None:
         return {"commit": None, "dirty": None}
-    status = git("status", "--porcelain", "--untracked-files=no", "--", ".", *_NOT_CODE)
+    status = git("status", "--porcelain", "--untracked-files=no", "--", *CODE_PATHS)
     return {"commit": commit, "dirty": None if status is None else bool(status)}
+
+
+
+def same_code(commit: str | None, other: str | None, repo: Path = REPO_ROOT) -> bool:
+    """Whether ``commit`` and ``other`` hold the same :data:`CODE_PATHS` (``False`` where
+    either is unknown or git cannot tell)."""
+    if not commit or not other:
+        return False
+    if commit == other:
+        return True
+    try:
+        diff = subprocess.run(
+            ["git", "-C", str(repo), "diff", "--quiet", commit, other, "--", *CODE_PATHS],
+            capture_output=True,
+            timeout=30,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return diff.returncode == 0
 
 
 def failures_path(out: Path) -> Path:

@@ -19,6 +19,7 @@ Every number in the report is computed from the JSONL records, except those of
 from __future__ import annotations
 
 import argparse
+import functools
 from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.harness import RESULTS_DIR, first_reaching, load_records
+from benchmarks.records import code_version, same_code
 from sail_sb3.common.compat import canonical_env_name
 from sail_sb3.evaluation import performance
 
@@ -133,6 +135,49 @@ def _fmt(x: float | None, digits: int = 2) -> str:
     return "-" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
 
 
+@functools.lru_cache(maxsize=256)
+def _same_code(a: str | None, b: str | None) -> bool:
+    return same_code(a, b)
+
+
+def made_by(record: dict[str, Any], commit: str | None) -> bool:
+    """Whether ``record`` was made by the code of ``commit`` (the same commit, or one whose
+    code files are the same: a later commit that only added results or docs), without
+    uncommitted changes."""
+    code = record.get("code") or {}
+    return code.get("dirty") is False and _same_code(code.get("commit"), commit)
+
+
+def _mark(rs: list[dict[str, Any]], commit: str | None) -> str:
+    """``†`` where a group holds runs made by other code than ``commit`` (none: no marks)."""
+    return "" if commit is None or all(made_by(r, commit) for r in rs) else " †"
+
+
+def provenance(records: list[dict[str, Any]], commit: str | None) -> list[str]:
+    """Which code made the records: runs per commit, against the commit being reported."""
+    counts: Counter[str] = Counter()
+    for r in records:
+        code = r.get("code") or {}
+        if not code.get("commit"):
+            counts["unknown (made before records carried their commit)"] += 1
+        else:
+            tag = f"`{code['commit'][:10]}`" + (
+                " with uncommitted changes" if code["dirty"] else ""
+            )
+            counts[tag + (" (this commit)" if code["commit"] == commit else "")] += 1
+    stale = sum(not made_by(r, commit) for r in records)
+    lines = [
+        f"Reported at commit `{commit[:10] if commit else 'unknown'}`: {stale} of "
+        f"{len(records)} runs were made by other code (marked † in Tables I and II: their "
+        "numbers may not reproduce on this commit; re-run them to regenerate).",
+        "",
+        "| code | runs |",
+        "|---|---|",
+    ]
+    lines += [f"| {tag} | {n} |" for tag, n in counts.most_common()]
+    return lines
+
+
 def _label(algo: str, variant: str) -> str:
     name = NAMES.get(algo, algo)
     return name if variant == "default" else f"{name} ({variant})"
@@ -168,8 +213,11 @@ def _envs(records: list[dict[str, Any]]) -> list[str]:
     return [e for e in ENVS if e in present] + sorted(present - set(ENVS))
 
 
-def table1(records: list[dict[str, Any]], n: int) -> tuple[list[str], list[str]]:
-    """Table I rows and the sentences on where SAIL does not beat a baseline."""
+def table1(
+    records: list[dict[str, Any]], n: int, commit: str | None = None
+) -> tuple[list[str], list[str]]:
+    """Table I rows and the sentences on where SAIL does not beat a baseline (``†``: runs
+    made by other code than ``commit``)."""
     groups = _groups(records)
     envs = _envs(records)
     head = "| algorithm | runs | " + " | ".join(
@@ -204,8 +252,8 @@ def table1(records: list[dict[str, Any]], n: int) -> tuple[list[str], list[str]]
             if rs:
                 p_of[(algo, variant, e)] = _mean(ps)
                 cells.append(
-                    f"{_fmt(_mean(aers))} ± {_fmt(_std(aers))} | {_fmt(_mean(ps))} | "
-                    f"{_fmt(paper[2]) if paper else '-'}"
+                    f"{_fmt(_mean(aers))} ± {_fmt(_std(aers))} | {_fmt(_mean(ps))}"
+                    f"{_mark(rs, commit)} | {_fmt(paper[2]) if paper else '-'}"
                 )
             else:
                 cells.append(f"- | - | {_fmt(paper[2]) if paper else '-'}")
@@ -230,7 +278,7 @@ def table1(records: list[dict[str, Any]], n: int) -> tuple[list[str], list[str]]
     return lines, words
 
 
-def table2(records: list[dict[str, Any]]) -> list[str]:
+def table2(records: list[dict[str, Any]], commit: str | None = None) -> list[str]:
     groups = _groups(records)
     envs = _envs(records)
     counts = sorted({int(r["n_demos"]) for r in records if r["algo"] == "sail"})
@@ -247,7 +295,8 @@ def table2(records: list[dict[str, Any]]) -> list[str]:
                 continue
             aers = [r["aer"] for r in rs]
             lines.append(
-                f"| {e} | {n} | {len(rs)} | {_fmt(_mean([r['p'] for r in rs]))} | "
+                f"| {e} | {n} | {len(rs)} | "
+                f"{_fmt(_mean([r['p'] for r in rs]))}{_mark(rs, commit)} | "
                 f"{_fmt(_mean(aers))} | {_fmt(min(aers) if aers else None)} | "
                 f"{_fmt(max(aers) if aers else None)} | {_fmt(_std(aers))} | "
                 f"{_fmt(paper[0]) if paper else '-'} | {_fmt(paper[1]) if paper else '-'} |"
@@ -458,7 +507,8 @@ def render(results: Path, out: Path) -> str:
     out.parent.mkdir(parents=True, exist_ok=True)
     n = main_demos(records)
     assert n is not None
-    t1, words = table1(records, n)
+    commit = code_version()["commit"]
+    t1, words = table1(records, n, commit)
     try:
         # report.md keeps the plain names; other reports beside it prefix theirs (no clashes)
         prefix = "" if out.name == "report.md" else f"{out.stem}-"
@@ -493,7 +543,7 @@ def render(results: Path, out: Path) -> str:
         "",
         "## Table II: SAIL by number of teacher trajectories",
         "",
-        *table2(records),
+        *table2(records, commit),
         "",
         f"## Table III: SAIL's discriminator accuracy, generator loss and P ({n} trajectories)",
         "",
@@ -526,6 +576,10 @@ def render(results: Path, out: Path) -> str:
         "## Plots",
         "",
         *plot_lines,
+        "",
+        "## Which code made these numbers",
+        "",
+        *provenance(records, commit),
         "",
         f"Versions (last record): `{versions}`",
         "",

@@ -371,3 +371,21 @@ def test_a_two_node_cluster_runs_cells_on_both_nodes(tmp_path: Path, no_ray_runn
         for node in reversed(nodes):
             node.terminate()
             node.wait(timeout=60)
+
+
+def test_the_report_marks_runs_made_by_other_code() -> None:
+    from benchmarks.records import same_code
+    from benchmarks.report import made_by, provenance
+
+    head = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert same_code(head, head) and not same_code(None, head)
+    assert not same_code("0" * 40, head)  # git cannot tell: not the same code
+    clean = {"code": {"commit": head, "dirty": False}}
+    dirty = {"code": {"commit": head, "dirty": True}}
+    old: dict = {}  # a record from before records carried their commit
+    assert made_by(clean, head) and not made_by(dirty, head) and not made_by(old, head)
+    text = "\n".join(provenance([clean, dirty, old], head))
+    assert "2 of 3 runs were made by other code" in text
+    assert "uncommitted changes" in text and "unknown" in text
