@@ -89,6 +89,8 @@ nav:
       - Swapping SAIL in for BC or GAIL: guide/imitation.md
       - Continuous actions: guide/continuous.md
       - Learning from video: guide/video.md
+      - Running benchmarks at scale: guide/scale.md
+      - Hyper-parameter search: guide/tuning.md
   - Algorithms:
       - SAIL: algorithms/sail.md
       - BCO: algorithms/bco.md
@@ -111,6 +113,7 @@ nav:
       - Evaluation: api/evaluation.md
       - Compatibility: api/compat.md
       - Command line: api/cli.md
+      - Hyper-parameter files: api/hyperparams.md
   - Safe loading: safe-loading.md
   - Changelog: changelog.md
   - Contributing: contributing.md

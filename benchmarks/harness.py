@@ -461,7 +461,8 @@ class _Progress:
         if n:
             left = (time.perf_counter() - self.t0) / n * (self.total - n)
             eta = f", ETA {left / 60:.1f} min"
-        return f"[{n}/{self.total} finished, {self.failed} failed, {self.running} {self.label}{eta}]"
+        counts = f"{n}/{self.total} finished, {self.failed} failed"
+        return f"[{counts}, {self.running} {self.label}{eta}]"
 
     def started(self) -> None:
         self.running += 1

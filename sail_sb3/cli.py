@@ -7,7 +7,7 @@ sail-sb3 collect  --env ENV --n N --out PATH [--kind ...] [--format auto|npz|imi
                   [--seed 0] [--cache-dir DIR] [--video [--fps 30]]
 sail-sb3 train    --env ENV --demos PATH --timesteps N --out MODEL [--algo sail|bco|iupe]
                   [--policy auto|MlpPolicy|CnnPolicy] [--seed 0] [--n-envs 1] [--kwargs JSON]
-                  [--verbose 0]
+                  [--hyperparams FILE.yml] [--verbose 0]
 sail-sb3 evaluate --env ENV (--model PATH.zip [--algo NAME] | --teacher) [--kind ...]
                   [--cache-dir DIR] [--episodes 100] [--json OUT]
 sail-sb3 --version
@@ -538,7 +538,9 @@ def _add_train(subparsers: Any) -> None:
         help="train an LfO algorithm (SAIL by default) on saved demonstrations",
         description="Train SAIL (or BCO / IUPE) on ENV from the observations of saved "
         "demonstrations (any form sail_sb3.demos.load_demonstrations accepts: an .npz file or "
-        "a directory in imitation's format) and save the model as an SB3 zip.",
+        "a directory in imitation's format) and save the model as an SB3 zip. With "
+        "--hyperparams, the constructor arguments and budget come from an rl-zoo3-style YAML "
+        "file (benchmarks/tune.py writes one per algorithm), under the command line's.",
     )
     parser.add_argument(
         "--demos",
@@ -551,9 +553,10 @@ def _add_train(subparsers: Any) -> None:
     parser.add_argument(
         "--timesteps",
         type=_positive_int,
-        required=True,
+        default=None,
         metavar="N",
-        help="environment steps to train for (random phase included)",
+        help="environment steps to train for (random phase included); required unless "
+        "--hyperparams gives an n_timesteps",
     )
     parser.add_argument(
         "--out",
@@ -566,8 +569,9 @@ def _add_train(subparsers: Any) -> None:
     parser.add_argument(
         "--policy",
         choices=("auto", "MlpPolicy", "CnnPolicy"),
-        default="auto",
-        help="policy: auto (default) is CnnPolicy on image observations, else MlpPolicy",
+        default=None,
+        help="policy: auto (default, unless --hyperparams has a policy) is CnnPolicy on image "
+        "observations, else MlpPolicy",
     )
     parser.add_argument(
         "--seed",
@@ -579,15 +583,27 @@ def _add_train(subparsers: Any) -> None:
     parser.add_argument(
         "--n-envs",
         type=_positive_int,
-        default=1,
+        default=None,
         metavar="K",
-        help="parallel environments for the rollouts (DummyVecEnv)",
+        help="parallel environments for the rollouts (DummyVecEnv; default: 1, or the "
+        "--hyperparams file's n_envs)",
     )
     parser.add_argument(
         "--kwargs",
         default="{}",
         metavar="JSON",
-        help="extra constructor arguments as JSON, e.g. '{\"n_steps\": 1024}'",
+        help="extra constructor arguments as JSON, e.g. '{\"n_steps\": 1024}'; they win over "
+        "--hyperparams",
+    )
+    parser.add_argument(
+        "--hyperparams",
+        type=Path,
+        default=None,
+        metavar="FILE.yml",
+        help="rl-zoo3-style YAML file of hyper-parameters (as benchmarks/tune.py writes "
+        "them): the entry of ENV gives constructor arguments, its n_timesteps the default "
+        "--timesteps, its policy / n_envs the defaults of --policy / --n-envs; options given "
+        "on the command line (and --kwargs) win",
     )
     parser.add_argument(
         "--verbose",
@@ -597,6 +613,15 @@ def _add_train(subparsers: Any) -> None:
         help="SB3 verbosity: 0 silent, 1 training logs",
     )
     parser.set_defaults(func=_cmd_train)
+
+
+def _file_int(path: Path, name: str, value: Any) -> int:
+    """A positive integer of a --hyperparams file (YAML may give ``1e5`` as a float)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+        raise CLIError(f"--hyperparams: {name} in {path} must be a positive integer, got {value!r}")
+    if value <= 0:
+        raise CLIError(f"--hyperparams: {name} in {path} must be a positive integer, got {value!r}")
+    return int(value)
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
@@ -611,13 +636,35 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise CLIError(f"--kwargs is not valid JSON: {exc}") from None
     if not isinstance(kwargs, dict):
         raise CLIError("--kwargs must be a JSON object")
+    timesteps, policy, n_envs = args.timesteps, args.policy, args.n_envs
+    if args.hyperparams is not None:
+        from sail_sb3.common.hyperparams import load_hyperparams
+
+        try:
+            loaded = load_hyperparams(args.hyperparams, env=args.env, algo=args.algo)
+        except ValueError as exc:
+            raise CLIError(f"--hyperparams: {exc}") from None
+        file_timesteps = loaded.pop("n_timesteps", None)
+        file_policy = loaded.pop("policy", None)
+        file_n_envs = loaded.pop("n_envs", None)
+        if timesteps is None and file_timesteps is not None:
+            timesteps = _file_int(args.hyperparams, "n_timesteps", file_timesteps)
+        if policy is None and file_policy is not None:
+            policy = str(file_policy)
+        if n_envs is None and file_n_envs is not None:
+            n_envs = _file_int(args.hyperparams, "n_envs", file_n_envs)
+        kwargs = {**loaded, **kwargs}  # the command line wins
+    if timesteps is None:
+        raise CLIError(
+            "--timesteps is required (or an n_timesteps entry in the --hyperparams file)"
+        )
     if not args.demos.exists():
         raise FileNotFoundError(f"demonstrations not found: {args.demos}")
     from stable_baselines3.common.preprocessing import is_image_space
 
     cls = known_algorithms()[args.algo]
-    env = make_vec_env(resolve_env_id(env_id), n_envs=args.n_envs, seed=args.seed)
-    policy = args.policy
+    env = make_vec_env(resolve_env_id(env_id), n_envs=n_envs or 1, seed=args.seed)
+    policy = policy or "auto"
     if policy == "auto":
         image = is_image_space(env.observation_space, check_channels=False)
         policy = "CnnPolicy" if image else "MlpPolicy"
@@ -633,8 +680,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     except TypeError as exc:
         if "unexpected keyword argument" not in str(exc):
             raise
-        raise CLIError(f"--kwargs: {exc}") from None
-    model.learn(args.timesteps, progress_bar=True)
+        where = "--kwargs / --hyperparams" if args.hyperparams is not None else "--kwargs"
+        raise CLIError(f"{where}: {exc}") from None
+    model.learn(timesteps, progress_bar=True)
     model.save(args.out)
     print(f"saved {args.algo} model trained for {model.num_timesteps} env steps to {args.out}")
     return 0
