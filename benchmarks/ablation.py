@@ -12,6 +12,7 @@ Variants (:data:`VARIANTS`; ``--variants`` picks by name, default: every ``defau
 full SAIL; SAIL without the discriminator filter, without the adversarial loss, without the
 generator loss into pi; the loop only (all three off: IUPE without a goal filter); IUPE with
 its hand-written goals; BCO. Redesign variants (``soft-filter``, ``real-d``, ``mgail-k5``,
+``adv-coef-10``,
 ``paper``) are in the same table but run only when named.
 
 Grid (``paper`` profile): every variant with 25 teacher trajectories, full SAIL, loop-only
@@ -150,6 +151,15 @@ VARIANTS: tuple[Variant, ...] = (
         "sail",
         "G imagination, horizon 5",
         (("imagination_horizon", 5),),
+        one_demo=True,
+        default=False,
+        redesign=True,
+    ),
+    Variant(
+        "adv-coef-10",
+        "sail",
+        "adversarial_coef 10 (100x)",
+        (("adversarial_coef", 10.0),),
         one_demo=True,
         default=False,
         redesign=True,
