@@ -332,14 +332,34 @@ def table3(records: list[dict[str, Any]], n: int) -> list[str]:
 EFFICIENCY_LEVELS = (0.9, 0.99)
 
 
+#: Change of the mean learning curve over its last quarter below which it counts as flat.
+PLATEAU_TOLERANCE = 0.05
+
+
+def curve_end(rs: list[dict[str, Any]]) -> str:
+    """Where runs stand on their learning curve at the end of their budget: the mean curve's
+    last quarter of points against the quarter before (``flat``, ``rising +d``, ``falling
+    -d``), so a budget too small for a method shows as such."""
+    curves = [[p["p"] for p in r.get("curve") or []] for r in rs]
+    length = min((len(c) for c in curves), default=0)
+    if length < 4:
+        return "-"
+    mean = np.mean([c[:length] for c in curves], axis=0)
+    q = max(1, length // 4)
+    delta = float(mean[-q:].mean() - mean[-2 * q : -q].mean())
+    if abs(delta) < PLATEAU_TOLERANCE:
+        return f"flat ({delta:+.2f})"
+    return f"{'rising' if delta > 0 else 'falling'} {delta:+.2f}"
+
+
 def efficiency_table(records: list[dict[str, Any]], n: int) -> list[str]:
     """Env steps to first reach each P level on the learning curves (held-out seeds), per
     algorithm and env: runs that got there, their median, and the ratio to SAIL's median."""
     groups = _groups(records)
-    head = "| env | algorithm | runs with a curve | " + " | ".join(
+    head = "| env | algorithm | runs with a curve | end of curve | " + " | ".join(
         f"reached P >= {lv} | median steps | x SAIL" for lv in EFFICIENCY_LEVELS
     )
-    lines = [head + " |", "|---|---|---|" + "---|---|---|" * len(EFFICIENCY_LEVELS)]
+    lines = [head + " |", "|---|---|---|---|" + "---|---|---|" * len(EFFICIENCY_LEVELS)]
     for e in _envs(records):
         medians: dict[tuple[str, str, float], float] = {}
         rows = []
@@ -359,14 +379,15 @@ def efficiency_table(records: list[dict[str, Any]], n: int) -> list[str]:
                 if med is not None:
                     medians[(algo, variant, lv)] = med
                 cells.append((len(hits), med))
-            rows.append((algo, variant, len(rs), cells))
-        for algo, variant, runs, cells in rows:
+            rows.append((algo, variant, len(rs), curve_end(rs), cells))
+        for algo, variant, runs, end, cells in rows:
             parts = []
             for lv, (hits, med) in zip(EFFICIENCY_LEVELS, cells, strict=True):
                 sail = medians.get(("sail", "default", lv))
                 ratio = _fmt(med / sail) if med is not None and sail else "-"
                 parts.append(f"{hits}/{runs} | {_fmt(med, 0)} | {ratio}")
-            lines.append(f"| {e} | {_label(algo, variant)} | {runs} | " + " | ".join(parts) + " |")
+            label = _label(algo, variant)
+            lines.append(f"| {e} | {label} | {runs} | {end} | " + " | ".join(parts) + " |")
     return lines
 
 
@@ -557,7 +578,10 @@ def render(results: Path, out: Path) -> str:
         "",
         "Env steps at the first learning-curve evaluation (every `curve_freq` steps, on held-out "
         "seeds) with P at or above the level; `x SAIL`: the ratio of medians to SAIL's. A run "
-        "that never got there is counted in `runs` only; BC and BCO have no curve.",
+        "that never got there is counted in `runs` only; BC and BCO have no curve. `end of "
+        "curve`: the mean curve's last quarter against the quarter before (flat within "
+        f"{PLATEAU_TOLERANCE}, else still rising or falling): a method still rising at the end "
+        "of its budget had too few steps to show where it plateaus.",
         "",
         *(
             [

@@ -13,8 +13,11 @@ Algorithms: ``sail``, ``iupe``, ``bco`` (this package, observations only), ``gai
 ``imitation`` (compat stack); on a stack without it they are skipped with a message.
 
 Budgets: ``gaifo`` and ``gail`` run twice, variant ``equal-budget`` (the env steps SAIL gets on
-that env, rounded up to whole rollouts) and ``own-budget`` (their own, larger default). ``bco``
-uses only its random phase (``|A| x 5000`` steps), ``bc`` no env steps.
+that env, rounded up to whole rollouts) and ``own-budget`` (their own, larger default; in the
+paper profile 80k / 120k, short of where their curves flatten), and with ``--budget
+long-budget`` or ``all`` also ``long-budget`` (the paper profile: 500k env steps, 1M on
+LunarLander; the report's "end of curve" column says whether a curve flattened). ``bco`` uses
+only its random phase (``|A| x 5000`` steps), ``bc`` no env steps.
 
 Every cell is one JSONL record (see ``benchmarks.harness.run_cell``); finished cells are
 skipped on re-run, so an interrupted grid resumes. Render the tables and plots with
@@ -105,6 +108,9 @@ class Profile:
         baseline_demos: trajectory counts of the other algorithms (Table I).
         lfo_budget: env steps of SAIL and IUPE per env (also GAIL/GAIfO's equal budget).
         adversarial_budget: GAIL/GAIfO's own budget per env.
+        long_budget: GAIL/GAIfO's long budget per env (variant ``long-budget``, run with
+            ``--budget long-budget`` or ``all``): where their learning curves should have
+            flattened; the report's "end of curve" column says whether they did.
         bco_random_per_action: BCO's random phase, ``|A| x`` this many steps.
         kwargs: constructor arguments per algorithm.
         eval_episodes: held-out evaluation episodes per record (and for the references).
@@ -127,6 +133,7 @@ class Profile:
     curve_episodes: int
     demos_by_algo: dict[str, tuple[int, ...]] = dataclasses.field(default_factory=dict)
     adversarial_label: str = "own-budget"
+    long_budget: dict[str, int] = dataclasses.field(default_factory=dict)
 
     def demo_counts(self, algo: str) -> tuple[int, ...]:
         """Teacher-trajectory counts of ``algo`` in this profile."""
@@ -199,6 +206,17 @@ PROFILES: dict[str, Profile] = {
         eval_episodes=100,
         curve_freq=10_000,
         curve_episodes=10,
+        # the 80k / 120k "own" budgets are short of where GAIL/GAIfO plateau (GAIL reached
+        # P 1.00 on CartPole only after ~210k steps when measured here; GAIfO and GAIL were
+        # still rising on Acrobot and LunarLander at the end of them, report.md's "end of
+        # curve"): 500k on classic control, 1M on LunarLander (imitation's own configs use
+        # ~1M+). About 35,000 core-seconds at 5 seeds (PPO ~1.4 ms per env step here).
+        long_budget={
+            "CartPole-v1": 500_000,
+            "MountainCar-v0": 500_000,
+            "Acrobot-v1": 500_000,
+            "LunarLander": 1_000_000,
+        },
     ),
 }
 
@@ -379,6 +397,8 @@ def build_cells(
                         add(algo, env, seed, n, lfo, "equal-budget")
                         if own != lfo:
                             add(algo, env, seed, n, own, profile.adversarial_label)
+                        if name in profile.long_budget:
+                            add(algo, env, seed, n, profile.long_budget[name], "long-budget")
     return cells
 
 
@@ -438,9 +458,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dry-run", action="store_true", help="list the cells, run nothing")
     parser.add_argument(
         "--budget",
-        default="all",
-        choices=["all", "equal-budget"],
-        help="GAIL/GAIfO cells: both budgets (default) or only the equal budget (SAIL's)",
+        default="profile",
+        choices=["profile", "equal-budget", "long-budget", "all"],
+        help="GAIL/GAIfO cells: the equal (SAIL's) and own budgets (profile, the default), "
+        "only the equal budget, only the long budget (where their curves flatten; the paper "
+        "profile: 500k, 1M on LunarLander), or all three",
     )
     parser.add_argument(
         "--variant",
@@ -491,8 +513,11 @@ def main(argv: list[str] | None = None) -> int:
         eval_episodes=args.episodes,
     )
     cells = [_bco_kwargs(c) for c in cells]
-    if args.budget == "equal-budget":
-        cells = [c for c in cells if c.algo not in ("gaifo", "gail") or c.variant == args.budget]
+    adversarial = ("gaifo", "gail")
+    if args.budget == "profile":
+        cells = [c for c in cells if c.algo not in adversarial or c.variant != "long-budget"]
+    elif args.budget != "all":
+        cells = [c for c in cells if c.algo not in adversarial or c.variant == args.budget]
     extra = json.loads(args.set_kwargs)
     if extra and not args.variant:
         parser.error("--set needs --variant (its cells must not share the default cells' keys)")

@@ -110,15 +110,32 @@ def test_paper_grid_shape() -> None:
     for c in cells:
         if c.algo in ("gaifo", "gail"):
             expected = sail[c.env] if c.variant == "equal-budget" else None
-            assert c.variant in ("equal-budget", "own-budget")
+            assert c.variant in ("equal-budget", "own-budget", "long-budget")
             assert expected is None or c.timesteps == expected
             if c.variant == "own-budget":
                 assert c.timesteps > sail[c.env]
+            if c.variant == "long-budget":  # where their curves flatten: >= 500k
+                assert c.timesteps >= 500_000
         if c.algo == "bc":
             assert c.timesteps == 0
         assert c.eval_episodes == 100
     assert {c.n_demos for c in cells if c.algo == "sail"} == {1, 25, 50, 75, 100}
     assert {c.n_demos for c in cells if c.algo != "sail"} == {25}
+
+
+@requires_imitation  # without imitation, benchmarks.run drops the GAIfO cells
+def test_budget_option_selects_the_adversarial_budgets(capsys) -> None:
+    from benchmarks import run
+
+    def variants(budget: str) -> set[str]:
+        run.main(["--profile", "paper", "--algos", "gaifo", "--dry-run", "--budget", budget])
+        lines = capsys.readouterr().out.splitlines()[:-1]
+        return {line.split("|")[1] for line in lines}
+
+    assert variants("profile") == {"equal-budget", "own-budget"}
+    assert variants("long-budget") == {"long-budget"}
+    assert variants("equal-budget") == {"equal-budget"}
+    assert variants("all") == {"equal-budget", "own-budget", "long-budget"}
 
 
 @requires_imitation
