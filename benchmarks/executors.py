@@ -294,9 +294,7 @@ class RayExecutor(Executor):
         try:
             import ray  # noqa: F401
         except ImportError as exc:
-            raise ImportError(
-                "the Ray executor needs Ray: pip install 'sail-sb3[ray]'"
-            ) from exc
+            raise ImportError("the Ray executor needs Ray: pip install 'sail-sb3[ray]'") from exc
         self.address = address
         self.workers = workers
         self.num_cpus = num_cpus
@@ -402,7 +400,8 @@ def _write_cache(data: PreparedData, paths: dict[str, str]) -> None:
 
 
 def add_executor_args(parser: argparse.ArgumentParser) -> None:
-    """``--backend``, ``--workers``, ``--address``, ``--max-retries`` on a benchmark's CLI."""
+    """``--backend``, ``--workers``, ``--address``, ``--cpus-per-cell``, ``--gpus-per-cell``,
+    ``--max-retries`` on a benchmark's CLI."""
     group = parser.add_argument_group("where the cells run")
     group.add_argument(
         "--backend",
@@ -423,6 +422,19 @@ def add_executor_args(parser: argparse.ArgumentParser) -> None:
         help="Ray cluster to join (auto or HOST:PORT); default: start Ray on this machine",
     )
     group.add_argument(
+        "--cpus-per-cell",
+        type=float,
+        default=1,
+        help="Ray: CPUs each cell task asks for (default 1)",
+    )
+    group.add_argument(
+        "--gpus-per-cell",
+        type=float,
+        default=1,
+        help="Ray: GPUs a cell whose kwargs say device='cuda...' asks for (default 1; other "
+        "cells ask for none)",
+    )
+    group.add_argument(
         "--max-retries",
         type=int,
         default=2,
@@ -433,7 +445,13 @@ def add_executor_args(parser: argparse.ArgumentParser) -> None:
 def executor_from_args(args: argparse.Namespace) -> Executor:
     """The executor a benchmark's :func:`add_executor_args` options describe."""
     if args.backend == "ray":
-        return RayExecutor(address=args.address, workers=args.workers, max_retries=args.max_retries)
+        return RayExecutor(
+            address=args.address,
+            workers=args.workers,
+            num_cpus=getattr(args, "cpus_per_cell", 1),
+            num_gpus=getattr(args, "gpus_per_cell", 1),
+            max_retries=args.max_retries,
+        )
     if args.address:
         raise SystemExit("--address needs --backend ray")
     return LocalExecutor(workers=args.workers, max_retries=args.max_retries)

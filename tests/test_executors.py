@@ -389,3 +389,19 @@ def test_the_report_marks_runs_made_by_other_code() -> None:
     text = "\n".join(provenance([clean, dirty, old], head))
     assert "2 of 3 runs were made by other code" in text
     assert "uncommitted changes" in text and "unknown" in text
+
+
+def test_ray_executor_options() -> None:
+    import argparse
+
+    from benchmarks.executors import RayExecutor, add_executor_args, executor_from_args
+
+    parser = argparse.ArgumentParser()
+    add_executor_args(parser)
+    args = parser.parse_args(
+        ["--backend", "ray", "--address", "auto", "--cpus-per-cell", "2", "--gpus-per-cell", "0.5"]
+    )
+    executor = executor_from_args(args)
+    assert isinstance(executor, RayExecutor)
+    assert (executor.address, executor.num_cpus, executor.num_gpus) == ("auto", 2, 0.5)
+    assert not ray.is_initialized()  # nothing starts before run()
