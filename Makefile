@@ -3,7 +3,7 @@
 PYTHON ?= python3
 STACKS := compat latest
 EXTRAS_compat := dev,box2d,contrib,imitation,mujoco,video,minigrid,ray,stats
-EXTRAS_latest := dev,box2d,contrib,docs,mujoco,video,minigrid,stats
+EXTRAS_latest := dev,box2d,contrib,docs,mujoco,video,minigrid,tune,stats
 PYTEST_ARGS ?=
 
 .PHONY: demo test test-compat test-latest test-install lint docs docs-serve clean

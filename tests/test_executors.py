@@ -282,19 +282,17 @@ def test_executor_options() -> None:
 
 # -------------------------------------------------------------------- Ray
 
-ray = pytest.importorskip("ray", reason="the Ray executor needs the 'ray' extra")
-
 
 @pytest.fixture
-def no_ray_running():
-    yield
-    if ray.is_initialized():
-        ray.shutdown()
+def ray():
+    """Ray, or the test skips (the 'ray' extra is installed on one CI stack, compat)."""
+    module = pytest.importorskip("ray", reason="the Ray executor needs the 'ray' extra")
+    yield module
+    if module.is_initialized():
+        module.shutdown()
 
 
-def test_ray_runs_the_smoke_grid_with_the_local_records(
-    tmp_path: Path, no_ray_running: None
-) -> None:
+def test_ray_runs_the_smoke_grid_with_the_local_records(tmp_path: Path, ray) -> None:
     from benchmarks.run import main
     from sail_sb3.common.compat import imitation_available
 
@@ -314,7 +312,7 @@ def test_ray_runs_the_smoke_grid_with_the_local_records(
     assert not ray.is_initialized()  # the executor shut down the instance it started
 
 
-def test_a_killed_ray_worker_is_retried(tmp_path: Path, no_ray_running: None) -> None:
+def test_a_killed_ray_worker_is_retried(tmp_path: Path, ray) -> None:
     cells = _cells(2, timesteps=20_000)
     stop = threading.Event()
     killed = _kill_first("ray::_ray_cell", None, stop, after=3.0)
@@ -336,7 +334,7 @@ def _ray_node(*args: str, log: Path) -> subprocess.Popen:
     return subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT)
 
 
-def test_a_two_node_cluster_runs_cells_on_both_nodes(tmp_path: Path, no_ray_running: None) -> None:
+def test_a_two_node_cluster_runs_cells_on_both_nodes(tmp_path: Path, ray) -> None:
     port = 6400 + os.getpid() % 500
     address = f"127.0.0.1:{port}"
     head = _ray_node(
@@ -391,7 +389,7 @@ def test_the_report_marks_runs_made_by_other_code() -> None:
     assert "uncommitted changes" in text and "unknown" in text
 
 
-def test_ray_executor_options() -> None:
+def test_ray_executor_options(ray) -> None:
     import argparse
 
     from benchmarks.executors import RayExecutor, add_executor_args, executor_from_args
