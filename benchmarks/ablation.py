@@ -12,8 +12,7 @@ Variants (:data:`VARIANTS`; ``--variants`` picks by name, default: every ``defau
 full SAIL; SAIL without the discriminator filter, without the adversarial loss, without the
 generator loss into pi; the loop only (all three off: IUPE without a goal filter); IUPE with
 its hand-written goals; BCO. Redesign variants (``soft-filter``, ``real-d``, ``mgail-k5``,
-``adv-coef-10``,
-``paper``) are in the same table but run only when named.
+``adv-coef-10``, ``strong-d``, ``paper``) are in the same table but run only when named.
 
 Grid (``paper`` profile): every variant with 25 teacher trajectories, full SAIL, loop-only
 and the redesigns also with 1; every variant at the paper profile's budget (30k env steps,
@@ -160,6 +159,15 @@ VARIANTS: tuple[Variant, ...] = (
         "sail",
         "adversarial_coef 10 (100x)",
         (("adversarial_coef", 10.0),),
+        one_demo=True,
+        default=False,
+        redesign=True,
+    ),
+    Variant(
+        "strong-d",
+        "sail",
+        "stronger D (50 x 32 windows per iteration)",
+        (("disc_batch_size", 32), ("disc_gradient_steps", 50)),
         one_demo=True,
         default=False,
         redesign=True,
