@@ -26,6 +26,7 @@ import argparse
 import dataclasses
 import os
 import socket
+import sys
 import tempfile
 import traceback
 from collections.abc import Iterator, Sequence
@@ -129,8 +130,26 @@ def _died(exitcode: int | None) -> str:
     )
 
 
-def _child(conn: Any, cell: Cell, prepared: dict[str, Any]) -> None:
+def _die_with_parent(parent: int) -> None:
+    """Have the kernel kill this process when the driver dies (Linux ``PR_SET_PDEATHSIG``),
+    so a driver killed outright leaves no cell running on; elsewhere a no-op."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the driver died before the request took effect
+        os._exit(1)
+
+
+def _child(conn: Any, parent: int, cell: Cell, prepared: dict[str, Any]) -> None:
     """A local worker process: one cell, its record (or the traceback) sent back."""
+    _die_with_parent(parent)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from benchmarks.harness import run_cell
 
@@ -203,7 +222,9 @@ class LocalExecutor(Executor):
                     cell, attempt = pending.pop()
                     parent, child = ctx.Pipe(duplex=False)
                     proc = ctx.Process(
-                        target=_child, args=(child, cell, prepared[data_key(cell)]), daemon=True
+                        target=_child,
+                        args=(child, os.getpid(), cell, prepared[data_key(cell)]),
+                        daemon=True,
                     )
                     proc.start()
                     child.close()

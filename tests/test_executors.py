@@ -266,6 +266,41 @@ def test_an_interrupted_driver_resumes_without_duplicates(tmp_path: Path) -> Non
     assert keys[: len(before)] == [r["key"] for r in before]
 
 
+def test_a_killed_driver_leaves_no_cell_running(tmp_path: Path) -> None:
+    argv = [
+        sys.executable,
+        "-m",
+        "benchmarks.run",
+        "--profile",
+        "smoke",
+        "--envs",
+        "CartPole-v1",
+        "--algos",
+        "sail,iupe",
+        "--workers",
+        "2",
+        "--out",
+        str(tmp_path / "grid.jsonl"),
+    ]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    driver = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    children: list[int] = []
+    while not children and time.monotonic() < deadline and driver.poll() is None:
+        children = _children_matching("multiprocessing.spawn", driver.pid)
+        time.sleep(0.1)
+    assert children, "the driver started no worker process"
+    driver.send_signal(signal.SIGKILL)  # no handler, no finally: only the kernel can clean up
+    driver.wait()
+    deadline = time.monotonic() + 10
+    while any(Path(f"/proc/{pid}").exists() for pid in children) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    alive = [pid for pid in children if Path(f"/proc/{pid}").exists()]
+    for pid in alive:  # do not leave them behind if the assertion fails
+        os.kill(pid, signal.SIGKILL)
+    assert not alive, "worker processes outlived their driver"
+
+
 def test_executor_options() -> None:
     import argparse
 
