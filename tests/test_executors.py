@@ -232,25 +232,18 @@ def test_a_worker_that_keeps_dying_is_recorded_failed(tmp_path: Path) -> None:
     assert load_records(out) == []
 
 
+def _smoke_grid_command(out: Path, *, algos: str, seeds: int, workers: int) -> list[str]:
+    """``python -m benchmarks.run`` on the smoke profile's CartPole cells."""
+    return [
+        sys.executable,
+        *("-m", "benchmarks.run", "--profile", "smoke", "--envs", "CartPole-v1"),
+        *("--algos", algos, "--seeds", str(seeds), "--workers", str(workers), "--out", str(out)),
+    ]
+
+
 def test_an_interrupted_driver_resumes_without_duplicates(tmp_path: Path) -> None:
     out = tmp_path / "grid.jsonl"
-    argv = [
-        sys.executable,
-        "-m",
-        "benchmarks.run",
-        "--profile",
-        "smoke",
-        "--envs",
-        "CartPole-v1",
-        "--algos",
-        "sail,iupe,bco",
-        "--seeds",
-        "2",
-        "--workers",
-        "1",
-        "--out",
-        str(out),
-    ]
+    argv = _smoke_grid_command(out, algos="sail,iupe,bco", seeds=2, workers=1)
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     proc = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
     deadline = time.monotonic() + 240
@@ -267,21 +260,7 @@ def test_an_interrupted_driver_resumes_without_duplicates(tmp_path: Path) -> Non
 
 
 def test_a_killed_driver_leaves_no_cell_running(tmp_path: Path) -> None:
-    argv = [
-        sys.executable,
-        "-m",
-        "benchmarks.run",
-        "--profile",
-        "smoke",
-        "--envs",
-        "CartPole-v1",
-        "--algos",
-        "sail,iupe",
-        "--workers",
-        "2",
-        "--out",
-        str(tmp_path / "grid.jsonl"),
-    ]
+    argv = _smoke_grid_command(tmp_path / "grid.jsonl", algos="sail,iupe", seeds=1, workers=2)
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     driver = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
