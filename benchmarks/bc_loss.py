@@ -47,6 +47,7 @@ def clone_on_true_actions(
     teacher_kind: str = "scripted",
     net_arch: tuple[int, ...] = (32, 32),
     obs_norm: str = "teacher",
+    ortho_init: bool = False,
 ) -> dict:
     """P of pi (hidden widths ``net_arch``) cloned on the true actions of the teacher of kind
     ``teacher_kind`` with ``loss``."""
@@ -65,9 +66,13 @@ def clone_on_true_actions(
     trajs = collect_trajectories(teacher, env_id, n_demos, seed=0)
     obs = th.as_tensor(np.concatenate([t.obs[:-1] for t in trajs]), dtype=th.float32)
     env = gym.make(resolve_env_id(env_id))
-    pi = LfOPolicy(env.observation_space, env.action_space, net_arch=net_arch)
+    pi = LfOPolicy(
+        env.observation_space, env.action_space, net_arch=net_arch, ortho_init=ortho_init
+    )
     if obs_norm == "teacher":
         pi.obs_norm.fit(obs)
+    elif obs_norm == "none":  # raw observations, as LfOAlgorithm(policy_obs_norm="none")
+        pi.disable_input_normalizer()
     else:  # "teacher+random": as LfOAlgorithm(policy_obs_norm="teacher+random") does, with
         # the states of |A| x 5000 uniform-random steps (seeded, far from the eval seeds)
         from sail_sb3.evaluation import RandomPolicy
@@ -100,13 +105,16 @@ def clone_on_true_actions(
     wall = time.perf_counter() - start
     res = evaluate_performance(pi, env_id, teacher=teacher, n_episodes=episodes)
     return {
-        "key": _labelled_key(loss, env_id, n_demos, seed, teacher_kind, net_arch, obs_norm),
+        "key": _labelled_key(
+            loss, env_id, n_demos, seed, teacher_kind, net_arch, obs_norm, ortho_init
+        ),
         "part": "labelled",
         "variant": loss,
         "env": env_id,
         "teacher": teacher_kind,
         "net_arch": list(net_arch),
         "obs_norm": obs_norm,
+        "ortho_init": ortho_init,
         "seed": seed,
         "n_demos": n_demos,
         "p": res.performance,
@@ -126,20 +134,23 @@ def _labelled_key(
     teacher: str,
     net_arch: tuple[int, ...],
     obs_norm: str = "teacher",
+    ortho_init: bool = False,
 ) -> str:
     key = f"labelled|{loss}|{env}|{n}|{seed}"
     if teacher != "scripted" or tuple(net_arch) != (32, 32):
         key += f"|{teacher}|{'x'.join(map(str, net_arch))}"
     if obs_norm != "teacher":
         key += f"|{obs_norm}"
+    if ortho_init:
+        key += "|ortho"
     return key
 
 
 def _table(records: list[dict]) -> list[str]:
     rows = [
-        "| part | bc_loss | env | teacher | pi widths | pi standardised on | runs | P mean | P std "
-        "| P min |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| part | bc_loss | env | teacher | pi widths | pi standardised on | pi init | runs "
+        "| P mean | P std | P min |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     groups: dict[tuple[str, ...], list[float]] = {}
     for r in records:
@@ -148,6 +159,9 @@ def _table(records: list[dict]) -> list[str]:
             "net_arch", [32, 32]
         )
         norm = r.get("obs_norm") or r.get("kwargs", {}).get("policy_obs_norm", "teacher")
+        ortho = r.get("ortho_init") or (r.get("kwargs", {}).get("policy_kwargs") or {}).get(
+            "ortho_init", False
+        )
         key = (
             part,
             r["variant"],
@@ -155,11 +169,12 @@ def _table(records: list[dict]) -> list[str]:
             r.get("teacher", "scripted"),
             "x".join(map(str, arch)),
             norm,
+            "orthogonal" if ortho else "torch default",
         )
         groups.setdefault(key, []).append(r["p"])
-    for (part, variant, env, teacher, arch, norm), ps in sorted(groups.items()):
+    for (part, variant, env, teacher, arch, norm, init), ps in sorted(groups.items()):
         rows.append(
-            f"| {part} | {variant} | {env} | {teacher} | {arch} | {norm} | {len(ps)} "
+            f"| {part} | {variant} | {env} | {teacher} | {arch} | {norm} | {init} | {len(ps)} "
             f"| {np.mean(ps):.3f} | {np.std(ps):.3f} | {np.min(ps):.3f} |"
         )
     return rows
@@ -185,8 +200,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--obs-norm",
         default="teacher",
-        choices=["teacher", "teacher+random"],
-        help="states pi's standardisation is fitted on, in the labelled part",
+        choices=["teacher", "teacher+random", "none"],
+        help="states pi's standardisation is fitted on, in the labelled part (none: raw "
+        "observations)",
+    )
+    parser.add_argument(
+        "--ortho-init",
+        action="store_true",
+        help="initialise pi as SB3 does (LfOPolicy(ortho_init=True)), in the labelled part",
     )
     parser.add_argument("--out", type=Path, default=RESULTS_DIR / "bc_loss.jsonl")
     args = parser.parse_args(argv)
@@ -197,7 +218,9 @@ def main(argv: list[str] | None = None) -> None:
     for env in envs:
         for loss in LOSSES:
             for seed in range(args.seeds):
-                key = _labelled_key(loss, env, args.demos, seed, args.teacher, arch, args.obs_norm)
+                key = _labelled_key(
+                    loss, env, args.demos, seed, args.teacher, arch, args.obs_norm, args.ortho_init
+                )
                 if key in done:
                     continue
                 record = clone_on_true_actions(
@@ -209,6 +232,7 @@ def main(argv: list[str] | None = None) -> None:
                     teacher_kind=args.teacher,
                     net_arch=arch,
                     obs_norm=args.obs_norm,
+                    ortho_init=args.ortho_init,
                 )
                 with args.out.open("a") as f:
                     f.write(json.dumps(record) + "\n")

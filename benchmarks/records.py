@@ -58,7 +58,6 @@ def code_version(repo: Path = REPO_ROOT) -> dict[str, Any]:
     return {"commit": commit, "dirty": None if status is None else bool(status)}
 
 
-
 def same_code(commit: str | None, other: str | None, repo: Path = REPO_ROOT) -> bool:
     """Whether ``commit`` and ``other`` hold the same :data:`CODE_PATHS` (``False`` where
     either is unknown or git cannot tell)."""

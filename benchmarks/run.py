@@ -46,6 +46,10 @@ Profiles:
   own 1-10 M steps, so never called their own), with rl-zoo3's Pendulum PPO settings as their
   generator. About 9 hours on 2 workers (``CONTINUOUS_ESTIMATE``): run subsets with
   ``--algos``/``--seeds``; the file resumes.
+* ``mujoco``: Hopper and HalfCheetah (``mujoco`` extra) with rl-zoo3's PPO teachers (trained
+  on normalised observations); SAIL at 4 and 25 trajectories, 1M env steps; BCO; BC with
+  actions; 3 seeds, 100 held-out episodes (``MUJOCO_ESTIMATE``: about 7.5 hours on 2
+  workers). GAIL/GAIfO are not in it yet (their PPO generator has no ``VecNormalize``).
 """
 
 from __future__ import annotations
@@ -84,6 +88,8 @@ N_ACTIONS = {
     "MountainCarContinuous-v0": 1,
     "LunarLanderContinuous": 2,
     "InvertedPendulum": 1,
+    "Hopper": 3,
+    "HalfCheetah": 6,
     "MovingDot-v0": 5,
     "PixelCartPole-v1": 2,
     "PixelMiniGrid-Empty-6x6-v0": 3,
@@ -338,6 +344,39 @@ PROFILES["images"] = Profile(
 
 #: The images profile's size (measured per cell in the records: train_wall_s, peak_rss_mb).
 IMAGES_ESTIMATE = "see benchmarks/README.md: run subsets with --algos/--envs/--seeds"
+
+#: MuJoCo locomotion (the ``mujoco`` extra) with rl-zoo3's PPO teachers, trained here on
+#: normalised observations (``sail_sb3.teachers.recipes``, ``benchmarks/teachers/README.md``).
+MUJOCO_ENVS = ("Hopper", "HalfCheetah")
+
+PROFILES["mujoco"] = Profile(
+    envs=MUJOCO_ENVS,
+    # GAIL and GAIfO are not in this profile yet: rl-zoo3's MuJoCo PPO needs VecNormalize,
+    # which their generator does not have (the PPO without it is not rl-zoo3's recipe).
+    algos=("sail", "bco", "bc"),
+    seeds=3,
+    demos=(4, 25),
+    baseline_demos=(4,),
+    demos_by_algo={"bc": (4, 25)},
+    # the issue's target: P >= 0.90 within 1M env steps
+    lfo_budget={env: 1_000_000 for env in MUJOCO_ENVS},
+    adversarial_budget={env: 1_000_000 for env in MUJOCO_ENVS},
+    bco_random_per_action=5000,
+    kwargs={
+        "sail": dict(CONTINUOUS_LFO),
+        "bco": dict(CONTINUOUS_LFO),
+        "bc": {"n_batches": 3000, "net_arch": [64, 64]},
+    },
+    eval_episodes=100,
+    curve_freq=50_000,
+    curve_episodes=10,
+)
+
+#: The mujoco profile's size: SAIL ~4 ms per env step on one core of this machine (the
+#: continuous profile's cells), so ~4,000 s per 1M-step cell plus ~300 s of curve and final
+#: evaluation (1000-step episodes); 2 envs x 3 seeds x 2 demo counts = 12 SAIL cells
+#: ~52,000 core-seconds; BCO and BC 18 cells under 100 s each: about 7.5 hours on 2 workers.
+MUJOCO_ESTIMATE = "30 cells, about 7.5 hours with --workers 2 (run subsets: --envs/--seeds)"
 
 
 def _csv(text: str) -> list[str]:

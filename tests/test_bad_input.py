@@ -259,7 +259,7 @@ ARGUMENT_CASES: list[tuple[dict[str, Any], str]] = [
     ({"bc_loss": "l1"}, "bc_loss must be 'nll', 'mse' or None, got 'l1'"),
     ({"bc_loss": "mse"}, "bc_loss='mse' needs a Box action space"),  # the walk is Discrete
     ({"policy_kwargs": {"squash_output": True}}, "squash_output=True needs a Box action space"),
-    ({"policy_obs_norm": "all"}, "policy_obs_norm must be 'teacher' or 'teacher+random'"),
+    ({"policy_obs_norm": "all"}, "policy_obs_norm must be 'teacher', 'teacher+random' or 'none'"),
 ]
 SAIL_ARGUMENT_CASES: list[tuple[dict[str, Any], str]] = [
     ({"filter_threshold": 1.5}, "filter_threshold must be a number in [0, 1], got 1.5"),

@@ -252,3 +252,89 @@ def test_policy_obs_norm_on_teacher_and_random_states(box_demos):
         both.policy.obs_norm.mean, th.as_tensor(union.mean(0)), atol=1e-5, rtol=0
     )
     th.testing.assert_close(both.policy.obs_norm.std, th.as_tensor(union.std(0)), atol=1e-5, rtol=0)
+
+
+def test_policy_obs_norm_none_feeds_raw_observations_and_stays_so_after_load(box_demos, tmp_path):
+    model = fast(SAIL, box_demos, policy_obs_norm="none").learn(200)
+    norm = model.policy.obs_norm
+    assert bool(norm.fitted)
+    th.testing.assert_close(norm.mean, th.zeros_like(norm.mean))
+    th.testing.assert_close(norm.std, th.ones_like(norm.std))
+    obs = th.as_tensor(model._teacher[0][:5])
+    th.testing.assert_close(norm(obs), obs)
+    model.save(tmp_path / "raw.zip")
+    loaded = SAIL.load(tmp_path / "raw.zip")
+    assert loaded.policy_obs_norm == "none"
+    th.testing.assert_close(loaded.policy.obs_norm.std, th.ones_like(norm.std))
+
+
+# --------------------------------------------------------------------------------------------
+# SB3's initialisation (ortho_init): small actions are cloned
+# --------------------------------------------------------------------------------------------
+
+
+def _box_policy(**kwargs: Any) -> LfOPolicy:
+    from gymnasium import spaces
+
+    obs_space = spaces.Box(-np.inf, np.inf, (4,), np.float32)
+    act_space = spaces.Box(-3.0, 3.0, (1,), np.float32)
+    return LfOPolicy(obs_space, act_space, net_arch=[64, 64], **kwargs)
+
+
+def test_ortho_init_is_sb3s_initialisation():
+    th.manual_seed(0)
+    pi = _box_policy(ortho_init=True)
+    linears = [m for m in pi.net.modules() if isinstance(m, th.nn.Linear)]
+    assert len(linears) == 5  # two hidden layers, their gated residuals, the output
+    for layer in linears:
+        assert th.count_nonzero(layer.bias) == 0
+    for layer in linears[:-1]:  # square or wide: W W^T = 2 I on the smaller side
+        w = layer.weight
+        small = w @ w.T if w.shape[0] <= w.shape[1] else w.T @ w
+        th.testing.assert_close(small, 2.0 * th.eye(len(small)), atol=1e-4, rtol=0)
+    out = linears[-1].weight
+    th.testing.assert_close(out @ out.T, 1e-4 * th.eye(len(out)), atol=1e-7, rtol=0)
+    # the default stays PyTorch's (the published discrete results were made with it)
+    assert not _box_policy().ortho_init
+    assert any(
+        th.count_nonzero(m.bias) for m in _box_policy().net.modules() if isinstance(m, th.nn.Linear)
+    )
+
+
+def test_ortho_init_clones_actions_a_thousandth_of_the_range(tmp_path):
+    # InvertedPendulum's LQR teacher: states within ~0.005 of upright, forces ~0.002 of the
+    # [-3, 3] range. A linear teacher on such states, cloned with the MSE loss.
+    rng = np.random.default_rng(0)
+    obs = (rng.normal(size=(4000, 4)) * [0.004, 0.0005, 0.003, 0.002]).astype(np.float32)
+    gains = np.array([0.6, 7.2, 1.0, 1.3], dtype=np.float32)
+    acts = (obs @ gains)[:, None]
+    th.manual_seed(0)
+    pi = _box_policy(ortho_init=True)
+    pi.fit_input_normalizer(obs)
+    head = pi.action_head
+    x, y = th.as_tensor(obs), head.to_internal(acts, pi.device)
+    gen = th.Generator().manual_seed(0)
+    for _ in range(2000):
+        idx = th.randint(len(x), (128,), generator=gen)
+        loss = head.mean_loss(pi.action_params(x[idx]), y[idx])
+        pi.optimizer.zero_grad()
+        loss.backward()
+        pi.optimizer.step()
+    pred = pi.predict(obs, deterministic=True)[0]
+    assert np.corrcoef(pred.ravel(), acts.ravel())[0, 1] > 0.95
+    pi.save(tmp_path / "pi.pt")
+    loaded = LfOPolicy.load(tmp_path / "pi.pt")
+    assert loaded.ortho_init
+    np.testing.assert_array_equal(loaded.predict(obs[:10], deterministic=True)[0], pred[:10])
+
+
+def test_ortho_init_through_policy_kwargs_survives_save_and_load(box_demos, tmp_path):
+    model = fast(SAIL, box_demos, policy_kwargs=dict(ortho_init=True)).learn(200)
+    assert model.policy.ortho_init
+    model.save(tmp_path / "sail.zip")
+    loaded = SAIL.load(tmp_path / "sail.zip")
+    assert loaded.policy.ortho_init
+    obs = model._teacher[0][:8].numpy()
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )

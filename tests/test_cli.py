@@ -175,10 +175,10 @@ def test_user_errors_exit_2(
 ) -> None:
     monkeypatch.chdir(tmp_path)
     if "no trained teacher" in needle:
-        from sail_sb3 import teachers
+        from sail_sb3.teachers import trained
 
-        if teachers.committed_teacher_dir() is not None:
-            monkeypatch.setattr(teachers, "committed_teacher_dir", lambda: None)
+        if trained.committed_teacher_dir() is not None:
+            monkeypatch.setattr(trained, "committed_teacher_dir", lambda: None)
     code = main([a.replace("{tmp}", str(tmp_path / "cache")) for a in argv])
     assert code == 2
     err = capsys.readouterr().err

@@ -238,7 +238,13 @@ def test_api_reference_documents_every_public_object(site: Path) -> None:
             "sail_sb3.demos.read_video",
             "sail_sb3.demos.video_demonstrations",
         ],
-        "api/teachers": ["sail_sb3.teachers.load_teacher", "sail_sb3.teachers.ScriptedTeacher"],
+        "api/teachers": [
+            "sail_sb3.teachers.load_teacher",
+            "sail_sb3.teachers.scripted.ScriptedTeacher",
+            "sail_sb3.teachers.recipes.TeacherConfig",
+            "sail_sb3.teachers.trained.ObsNormalizedTeacher",
+            "sail_sb3.teachers.trained.load_sb3_teacher",
+        ],
         "api/evaluation": [
             "sail_sb3.evaluation.evaluate",
             "sail_sb3.evaluation.evaluate_performance",

@@ -70,6 +70,10 @@ def test_wheel_ships_the_trained_teachers(wheel_names: set[str]) -> None:
         assert (SHIPPED_TEACHER_DIR / f"{name}.zip").is_file(), name
         assert f"sail_sb3/data/teachers/{name}.zip" in wheel_names, name
     assert "sail_sb3/data/teachers/results.json" in wheel_names
+    # a teacher trained on normalised observations acts only with its statistics
+    for stats in SHIPPED_TEACHER_DIR.glob("*.obs_norm.json"):
+        assert (SHIPPED_TEACHER_DIR / stats.name.replace(".obs_norm.json", ".zip")).is_file()
+        assert f"sail_sb3/data/teachers/{stats.name}" in wheel_names, stats.name
 
 
 def test_wheel_has_every_module_and_nothing_else(wheel_names: set[str]) -> None:

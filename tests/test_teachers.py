@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sail_sb3.common.compat import make_env, mujoco_available, resolve_env_id
@@ -58,6 +59,8 @@ def test_bands_cover_the_paper_and_continuous_environments() -> None:
         "MountainCarContinuous-v0": 90.0,
         "LunarLanderContinuous": 230.0,
         "InvertedPendulum": 1000.0,
+        "Hopper": 2300.0,
+        "HalfCheetah": 5800.0,
         "MovingDot-v0": -2.5,
     }
     assert set(PAPER_ENVS) <= set(TEACHER_CONFIGS) <= set(TEACHER_BANDS)
@@ -86,7 +89,9 @@ def test_scripted_classic_control_reaches_band(name: str) -> None:
 
 
 def test_scripted_teachers_available() -> None:
-    assert available_scripted_teachers() == sorted(TEACHER_BANDS)
+    # every env with a band has a scripted teacher, except the locomotion tasks (no practical
+    # hand-written gait: their teachers are trained, rl-zoo3's PPO)
+    assert available_scripted_teachers() == sorted(set(TEACHER_BANDS) - {"Hopper", "HalfCheetah"})
     dot = evaluate(scripted_teacher("MovingDot-v0"), "MovingDot-v0", n_episodes=N_EPISODES)
     assert dot.mean_return >= TEACHER_BANDS["MovingDot-v0"]  # optimal, from the pixels alone
     teacher = scripted_teacher(resolve_env_id("LunarLander"))
@@ -167,7 +172,7 @@ def test_load_missing_trained_teacher_names_paths(
 
     # Without the shipped zips, even a teacher with a recipe is missing; the message names
     # only what an installed package has (the CLI's flag, the Python argument).
-    monkeypatch.setattr("sail_sb3.teachers.committed_teacher_dir", lambda: None)
+    monkeypatch.setattr("sail_sb3.teachers.trained.committed_teacher_dir", lambda: None)
     with pytest.raises(FileNotFoundError, match="CartPole-v1.zip") as info:
         load_teacher("CartPole-v1", kind="trained", cache_dir=tmp_path)
     assert "sail-sb3 teacher --env CartPole-v1 --kind trained --train" in str(info.value)
@@ -311,7 +316,7 @@ def test_new_envs_have_teachers_through_load_teacher(
     for name in CONTINUOUS_ENVS:
         committed = directory is not None and (directory / f"{name}.zip").is_file()
         assert isinstance(load_teacher(name), SAC if committed else ScriptedTeacher)
-    monkeypatch.setattr("sail_sb3.teachers.committed_teacher_dir", lambda: None)
+    monkeypatch.setattr("sail_sb3.teachers.trained.committed_teacher_dir", lambda: None)
     for name in CONTINUOUS_ENVS:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the fallback warns where a trained one ships
@@ -447,3 +452,108 @@ def test_inverted_pendulum_without_mujoco_says_what_to_install() -> None:
     assert "InvertedPendulum" in available_scripted_teachers()
     with pytest.raises(gym.error.DependencyNotInstalled, match="mujoco"):
         scripted_teacher("InvertedPendulum")
+
+
+# --------------------------------------------------------------------------------------------
+# Teachers trained on normalised observations (rl-zoo3's ``normalize: true``)
+# --------------------------------------------------------------------------------------------
+
+
+def test_mujoco_locomotion_recipes_are_the_zoos_normalised_ppo() -> None:
+    for name in ("Hopper", "HalfCheetah"):
+        config = TEACHER_CONFIGS[name]
+        assert config.algo == "PPO" and config.normalize and config.n_envs == 1
+        assert config.n_timesteps == 1_000_000
+        kwargs = config.hyperparams["policy_kwargs"]
+        assert kwargs["net_arch"] == dict(pi=[256, 256], vf=[256, 256])
+        assert kwargs["log_std_init"] == -2 and kwargs["ortho_init"] is False
+    # the discrete and classic-control recipes act on raw observations
+    assert not any(
+        TEACHER_CONFIGS[name].normalize for name in PAPER_ENVS if name in TEACHER_CONFIGS
+    )
+
+
+def _normalised_pendulum_recipe(monkeypatch: pytest.MonkeyPatch) -> None:
+    from sail_sb3.teachers import TeacherConfig
+
+    recipe = TeacherConfig(
+        algo="PPO",
+        n_timesteps=256,
+        n_envs=1,
+        hyperparams=dict(n_steps=128, batch_size=64),
+        normalize=True,
+    )
+    monkeypatch.setitem(TEACHER_CONFIGS, "Pendulum-v1", recipe)
+
+
+def test_normalised_teacher_saves_its_statistics_and_acts_on_raw_observations(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from sail_sb3.teachers import ObsNormalizedTeacher, obs_normalization_path
+
+    _normalised_pendulum_recipe(monkeypatch)
+    trained = train_teacher("Pendulum-v1", seed=0, cache_dir=tmp_path)
+    assert isinstance(trained, ObsNormalizedTeacher)
+    stats_file = obs_normalization_path(tmp_path / "Pendulum-v1.zip")
+    assert stats_file == tmp_path / "Pendulum-v1.obs_norm.json" and stats_file.is_file()
+    norm = trained.obs_normalization
+    # the running statistics of 256 training steps: not the identity
+    assert norm.mean.shape == (3,) and not np.allclose(norm.mean, 0.0)
+    assert not np.allclose(norm.var, 1.0)
+
+    loaded = load_teacher("Pendulum-v1", kind="trained", cache_dir=tmp_path)
+    assert isinstance(loaded, ObsNormalizedTeacher)
+    np.testing.assert_array_equal(loaded.obs_normalization.mean, norm.mean)
+    np.testing.assert_array_equal(loaded.obs_normalization.var, norm.var)
+    env = make_env("Pendulum-v1")
+    obs, _ = env.reset(seed=0)
+    expected = np.clip((obs - norm.mean) / np.sqrt(norm.var + norm.epsilon), -10.0, 10.0)
+    raw_action = loaded.predict(obs, deterministic=True)[0]
+    inner_action = loaded.model.predict(expected.astype(np.float32), deterministic=True)[0]
+    np.testing.assert_allclose(raw_action, inner_action, rtol=1e-6)
+    # a batch, SB3's evaluate_policy and the callable interface all go through the statistics
+    batch = np.stack([obs, obs * 0.5])
+    assert loaded.predict(batch, deterministic=True)[0].shape == (2, 1)
+    np.testing.assert_allclose(loaded(batch)[0], loaded.predict(batch, deterministic=True)[0])
+    mean, _ = evaluate_policy(loaded, DummyVecEnv([lambda: Monitor(make_env("Pendulum-v1"))]), 1)
+    assert np.isfinite(mean)
+    env.close()
+
+
+def test_normalised_teacher_without_statistics_acts_on_what_it_is_given(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    # the zip alone is the bare model: the statistics file is what makes it a normalised one
+    from sail_sb3.teachers import ObsNormalizedTeacher, obs_normalization_path
+
+    _normalised_pendulum_recipe(monkeypatch)
+    train_teacher("Pendulum-v1", seed=0, cache_dir=tmp_path)
+    obs_normalization_path(tmp_path / "Pendulum-v1.zip").unlink()
+    loaded = load_teacher("Pendulum-v1", kind="trained", cache_dir=tmp_path)
+    assert not isinstance(loaded, ObsNormalizedTeacher)
+
+
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        ("not json", "not a teacher's observation statistics"),
+        ('{"mean": [0, 0, 0]}', "not a teacher's observation statistics"),
+        ('{"mean": [0, 0], "var": [1, 1, 1], "clip_obs": 10, "epsilon": 1e-8}', "shape"),
+        ('{"mean": [0, 0, 0], "var": [1, -1, 1], "clip_obs": 10, "epsilon": 1e-8}', ">= 0"),
+        ('{"mean": [0, 0, NaN], "var": [1, 1, 1], "clip_obs": 10, "epsilon": 1e-8}', "finite"),
+        (
+            '{"mean": [0, 0, 0, 0], "var": [1, 1, 1, 1], "clip_obs": 10, "epsilon": 1e-8}',
+            "observations have shape (3,)",
+        ),
+    ],
+)
+def test_bad_observation_statistics_are_refused(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, content: str, needle: str
+) -> None:
+    from sail_sb3.teachers import obs_normalization_path
+
+    _normalised_pendulum_recipe(monkeypatch)
+    train_teacher("Pendulum-v1", seed=0, cache_dir=tmp_path)
+    obs_normalization_path(tmp_path / "Pendulum-v1.zip").write_text(content)
+    with pytest.raises(ValueError, match=needle.replace("(", r"\(").replace(")", r"\)")):
+        load_teacher("Pendulum-v1", kind="trained", cache_dir=tmp_path)

@@ -131,7 +131,8 @@ class LfOAlgorithm(BaseAlgorithm):
         policy_obs_norm: states pi's input standardisation is fitted on: ``"teacher"`` (the
             teacher's states) or ``"teacher+random"`` (the teacher's and the random phase's:
             needed where the teacher holds the state almost still, e.g. InvertedPendulum's
-            LQR teacher, whose tiny spread would blow every other state up).
+            LQR teacher, whose tiny spread would blow every other state up), or ``"none"``
+            (raw observations, as SB3's and imitation's MLP policies take them).
         idm_buffer_size: capacity of I^s in transitions (oldest dropped); ``None``: 1,000,000
             for vector observations, 50,000 for images (two ``uint8`` frames per transition:
             at 64x64x4 about 1.6 GB when full).
@@ -235,9 +236,10 @@ class LfOAlgorithm(BaseAlgorithm):
         if bc_loss not in (None, "nll", "mse"):
             raise ValueError(f"bc_loss must be 'nll', 'mse' or None, got {bc_loss!r}")
         self.bc_loss = bc_loss
-        if policy_obs_norm not in ("teacher", "teacher+random"):
+        if policy_obs_norm not in ("teacher", "teacher+random", "none"):
             raise ValueError(
-                f"policy_obs_norm must be 'teacher' or 'teacher+random', got {policy_obs_norm!r}"
+                "policy_obs_norm must be 'teacher', 'teacher+random' or 'none', got "
+                f"{policy_obs_norm!r}"
             )
         self.policy_obs_norm = policy_obs_norm
         self.idm_buffer_size = (
@@ -478,7 +480,10 @@ class LfOAlgorithm(BaseAlgorithm):
         self._teacher = (self._states(obs), self._states(next_obs))
         self._teacher_feature_cache: tuple[th.Tensor, th.Tensor] | None = None
         if not self.policy.input_normalizer_fitted:
-            self.policy.fit_input_normalizer(self._teacher[0])
+            if self.policy_obs_norm == "none":
+                self.policy.disable_input_normalizer()
+            else:
+                self.policy.fit_input_normalizer(self._teacher[0])
         self._on_demonstrations_set()
 
     def _on_demonstrations_set(self) -> None:

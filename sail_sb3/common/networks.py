@@ -36,6 +36,30 @@ class GatedResidualLinear(nn.Module):
         return x + self.gate * self.linear(x)
 
 
+def orthogonal_init(net: nn.Module, hidden_gain: float = 2**0.5, output_gain: float = 0.01) -> None:
+    """Stable-Baselines3's initialisation of a policy MLP (``ActorCriticPolicy(ortho_init=True)``).
+
+    Every ``nn.Linear`` of ``net`` but the last gets orthogonal weights with ``hidden_gain``
+    (SB3: ``sqrt(2)``), the last (the action parameters) with ``output_gain`` (SB3: 0.01);
+    every bias is zero. The first actions are then close to the distribution's centre and
+    small targets are fitted in a few steps (PyTorch's default initialisation leaves a
+    1e-3-sized regression target below Adam's noise floor: measured on InvertedPendulum, see
+    ``benchmarks/results/bc_loss.md``).
+
+    Args:
+        net: the module to initialise in place.
+        hidden_gain: gain of the hidden layers.
+        output_gain: gain of the output layer.
+    """
+    linears = [m for m in net.modules() if isinstance(m, nn.Linear)]
+    for i, layer in enumerate(linears):
+        nn.init.orthogonal_(
+            layer.weight, gain=output_gain if i == len(linears) - 1 else hidden_gain
+        )
+        if layer.bias is not None:
+            nn.init.zeros_(layer.bias)
+
+
 def build_mlp(
     in_dim: int,
     net_arch: Sequence[int],
@@ -96,6 +120,13 @@ class Normalizer(nn.Module):
         std = x.std(dim=0, unbiased=False) if len(x) > 1 else th.ones_like(self.std)
         self.mean.copy_(x.mean(dim=0))
         self.std.copy_(th.where(std > 1e-6, std, th.ones_like(std)))
+        self.fitted.fill_(True)
+
+    @th.no_grad()
+    def set_identity(self) -> None:
+        """Mark the statistics as set to mean 0 and std 1: the input passes unchanged."""
+        self.mean.zero_()
+        self.std.fill_(1.0)
         self.fitted.fill_(True)
 
     def forward(self, x: th.Tensor) -> th.Tensor:

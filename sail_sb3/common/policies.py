@@ -27,7 +27,7 @@ from stable_baselines3.common.utils import get_device
 from torch import nn
 
 from sail_sb3.common.actions import ActionHead, make_action_head
-from sail_sb3.common.networks import Normalizer, build_mlp
+from sail_sb3.common.networks import Normalizer, build_mlp, orthogonal_init
 
 SelfLfOPolicy = TypeVar("SelfLfOPolicy", bound="LfOPolicy")
 
@@ -123,6 +123,12 @@ class LfOPolicy(BasePolicy):
         squash_output: ``Box`` only: a tanh-squashed Gaussian (SB3's
             ``SquashedDiagGaussianDistribution``) instead of a Gaussian whose actions are
             clipped to the bounds.
+        ortho_init: initialise the MLP as SB3's ``ActorCriticPolicy`` does
+            (:func:`~sail_sb3.common.networks.orthogonal_init`: orthogonal weights, gain
+            ``sqrt(2)`` in the hidden layers and 0.01 on the output, zero biases) instead of
+            PyTorch's default. Off by default (the published discrete results were made
+            without it); the ``continuous`` benchmark profile turns it on, where cloning small
+            actions needs it (InvertedPendulum, ``benchmarks/results/bc_loss.md``).
     """
 
     action_head: ActionHead
@@ -143,6 +149,7 @@ class LfOPolicy(BasePolicy):
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
         squash_output: bool = False,
+        ortho_init: bool = False,
     ) -> None:
         super().__init__(
             observation_space,
@@ -173,6 +180,9 @@ class LfOPolicy(BasePolicy):
             activation_fn=activation_fn,
             gated_residual=gated_residual,
         )
+        self.ortho_init = bool(ortho_init)
+        if self.ortho_init:
+            orthogonal_init(self.net)
         lr = lr_schedule(1.0) if lr_schedule is not None else 5e-4
         self.optimizer = self.optimizer_class(  # type: ignore[call-arg]
             self.parameters(), lr=lr, **self.optimizer_kwargs
@@ -184,6 +194,11 @@ class LfOPolicy(BasePolicy):
         if self.obs_norm is not None:
             x = th.as_tensor(obs, dtype=th.float32)
             self.obs_norm.fit(x.reshape(len(x), -1))
+
+    def disable_input_normalizer(self) -> None:
+        """Feed vector observations to the network as they are (mean 0, std 1; saved so)."""
+        if self.obs_norm is not None:
+            self.obs_norm.set_identity()
 
     @property
     def input_normalizer_fitted(self) -> bool:
@@ -230,6 +245,7 @@ class LfOPolicy(BasePolicy):
             activation_fn=self.activation_fn,
             gated_residual=self.gated_residual,
             squash_output=self.squash_output_actions,
+            ortho_init=self.ortho_init,
         )
         return data
 
@@ -252,6 +268,7 @@ class LfOPolicy(BasePolicy):
             "activation_fn": self.activation_fn.__name__,
             "gated_residual": bool(self.gated_residual),
             "squash_output": self.squash_output_actions,
+            "ortho_init": self.ortho_init,
             "features_extractor_class": self._extractor_name(),
             "features_extractor_kwargs": dict(self.features_extractor_kwargs),
             "normalize_images": bool(self.normalize_images),
@@ -277,6 +294,7 @@ class LfOPolicy(BasePolicy):
             activation_fn=ACTIVATIONS[d["activation_fn"]],
             gated_residual=d["gated_residual"],
             squash_output=bool(d.get("squash_output", False)),
+            ortho_init=bool(d.get("ortho_init", False)),
             features_extractor_class=FEATURES_EXTRACTORS[
                 d.get("features_extractor_class", "FlattenExtractor")
             ],

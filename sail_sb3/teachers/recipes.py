@@ -1,0 +1,200 @@
+"""What a teacher must reach and how the trained ones are trained.
+
+:data:`TEACHER_BANDS` is the return a teacher must reach on the held-out evaluation episodes;
+:data:`TEACHER_CONFIGS` the training recipe (rl-zoo3's published hyper-parameters) of every
+trained teacher.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Literal
+
+from sail_sb3.common.zoo import PPO_CARTPOLE
+
+__all__ = ["TEACHER_BANDS", "TEACHER_CONFIGS", "TeacherConfig"]
+
+#: Minimum mean return (100 held-out episodes of :func:`sail_sb3.evaluation.evaluate`) a
+#: teacher must reach, keyed by canonical environment name.
+TEACHER_BANDS: dict[str, float] = {
+    "CartPole-v1": 500.0,
+    "MountainCar-v0": -110.0,
+    "Acrobot-v1": -85.0,
+    "LunarLander": 230.0,
+    "Pendulum-v1": -160.0,
+    "MountainCarContinuous-v0": 90.0,
+    "LunarLanderContinuous": 230.0,
+    # MuJoCo (``pip install "sail-sb3[mujoco]"``): the maximum return, 1000 steps of +1.
+    "InvertedPendulum": 1000.0,
+    # MuJoCo locomotion: the low end of rl-zoo3's published returns (Hopper 2,300-3,600,
+    # HalfCheetah 5,800-9,600 over its PPO/SAC/TD3/TQC agents).
+    "Hopper": 2300.0,
+    "HalfCheetah": 5800.0,
+    # Image task: the optimal controller's mean over the 100 held-out episodes is -2.45.
+    "MovingDot-v0": -2.5,
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class TeacherConfig:
+    """How a trained teacher is trained.
+
+    Attributes:
+        algo: Stable-Baselines3 algorithm name (``"PPO"``, ``"DQN"``, ``"SAC"`` or ``"TD3"``);
+            :func:`load_sb3_teacher` loads the zip with this class.
+        n_timesteps: default number of training steps.
+        n_envs: number of parallel training environments.
+        hyperparams: keyword arguments of the algorithm's constructor (rl-zoo3's values).
+        source: where the hyper-parameters come from.
+        normalize: rl-zoo3's ``normalize: true``: train inside SB3's ``VecNormalize``
+            (observations and rewards); the observation statistics are saved beside the zip
+            and applied whenever the teacher acts
+            (:class:`~sail_sb3.teachers.trained.ObsNormalizedTeacher`).
+    """
+
+    algo: Literal["PPO", "DQN", "SAC", "TD3"]
+    n_timesteps: int
+    n_envs: int
+    hyperparams: dict[str, Any]
+    source: str = "rl-zoo3 hyperparams"
+    normalize: bool = False
+
+
+_DQN_ACROBOT: dict[str, Any] = dict(
+    learning_rate=6.3e-4,
+    batch_size=128,
+    buffer_size=50_000,
+    learning_starts=0,
+    gamma=0.99,
+    target_update_interval=250,
+    train_freq=4,
+    gradient_steps=-1,
+    exploration_fraction=0.12,
+    exploration_final_eps=0.1,
+    policy_kwargs=dict(net_arch=[256, 256]),
+)
+
+
+def _ppo_mujoco(**hyperparams: Any) -> dict[str, Any]:
+    """rl-zoo3's PPO for MuJoCo locomotion: its tuned values plus the shared policy shape."""
+    import torch
+
+    return dict(
+        n_steps=512,
+        **hyperparams,
+        policy_kwargs=dict(
+            log_std_init=-2,
+            ortho_init=False,
+            activation_fn=torch.nn.ReLU,
+            net_arch=dict(pi=[256, 256], vf=[256, 256]),
+        ),
+    )
+
+
+#: Training recipe of each trained teacher, keyed by canonical environment name.
+TEACHER_CONFIGS: dict[str, TeacherConfig] = {
+    "CartPole-v1": TeacherConfig(
+        algo="PPO",
+        n_timesteps=PPO_CARTPOLE.n_timesteps,
+        n_envs=PPO_CARTPOLE.n_envs,
+        hyperparams=dict(PPO_CARTPOLE.hyperparams),
+        source=PPO_CARTPOLE.source,
+    ),
+    "MountainCar-v0": TeacherConfig(
+        algo="DQN",
+        n_timesteps=120_000,
+        n_envs=1,
+        hyperparams=dict(
+            learning_rate=4e-3,
+            batch_size=128,
+            buffer_size=10_000,
+            learning_starts=1000,
+            gamma=0.98,
+            target_update_interval=600,
+            train_freq=16,
+            gradient_steps=8,
+            exploration_fraction=0.2,
+            exploration_final_eps=0.07,
+            policy_kwargs=dict(net_arch=[256, 256]),
+        ),
+        source="rl-zoo3 hyperparams/dqn.yml (MountainCar-v0)",
+    ),
+    "Acrobot-v1": TeacherConfig(
+        algo="DQN",
+        n_timesteps=100_000,
+        n_envs=1,
+        hyperparams=dict(_DQN_ACROBOT),
+        source="rl-zoo3 hyperparams/dqn.yml (Acrobot-v1)",
+    ),
+    "LunarLander": TeacherConfig(
+        algo="DQN",
+        n_timesteps=100_000,
+        n_envs=1,
+        hyperparams=dict(_DQN_ACROBOT),
+        source="rl-zoo3 hyperparams/dqn.yml (LunarLander-v2)",
+    ),
+    "Pendulum-v1": TeacherConfig(
+        algo="SAC",
+        n_timesteps=20_000,
+        n_envs=1,
+        # rl-zoo3 sets only the learning rate; everything else is SB3's SAC default.
+        hyperparams=dict(learning_rate=1e-3),
+        source="rl-zoo3 hyperparams/sac.yml (Pendulum-v1)",
+    ),
+    "MountainCarContinuous-v0": TeacherConfig(
+        algo="SAC",
+        n_timesteps=50_000,
+        n_envs=1,
+        hyperparams=dict(
+            learning_rate=3e-4,
+            buffer_size=50_000,
+            batch_size=512,
+            ent_coef=0.1,
+            train_freq=32,
+            gradient_steps=32,
+            gamma=0.9999,
+            tau=0.01,
+            learning_starts=0,
+            use_sde=True,
+            policy_kwargs=dict(log_std_init=-3.67, net_arch=[64, 64]),
+        ),
+        source="rl-zoo3 hyperparams/sac.yml (MountainCarContinuous-v0)",
+    ),
+    # MuJoCo (the ``mujoco`` extra): PPO with ``normalize: true``, one env, 1e6 steps.
+    "Hopper": TeacherConfig(
+        algo="PPO",
+        n_timesteps=1_000_000,
+        n_envs=1,
+        hyperparams=_ppo_mujoco(
+            batch_size=32,
+            gamma=0.999,
+            learning_rate=9.80828e-05,
+            ent_coef=0.00229519,
+            clip_range=0.2,
+            n_epochs=5,
+            gae_lambda=0.99,
+            max_grad_norm=0.7,
+            vf_coef=0.835671,
+        ),
+        source="rl-zoo3 hyperparams/ppo.yml (Hopper-v4)",
+        normalize=True,
+    ),
+    "HalfCheetah": TeacherConfig(
+        algo="PPO",
+        n_timesteps=1_000_000,
+        n_envs=1,
+        hyperparams=_ppo_mujoco(
+            batch_size=64,
+            gamma=0.98,
+            learning_rate=2.0633e-05,
+            ent_coef=0.000401762,
+            clip_range=0.1,
+            n_epochs=20,
+            gae_lambda=0.92,
+            max_grad_norm=0.8,
+            vf_coef=0.58096,
+        ),
+        source="rl-zoo3 hyperparams/ppo.yml (HalfCheetah-v4)",
+        normalize=True,
+    ),
+}
