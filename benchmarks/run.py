@@ -493,6 +493,13 @@ def main(argv: list[str] | None = None) -> int:
         "Acrobot, LunarLander), else the scripted one (MountainCar)",
     )
     parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes")
+    parser.add_argument(
+        "--lfo-steps",
+        type=int,
+        default=None,
+        help="SAIL/IUPE env steps (and GAIL/GAIfO's equal budget) instead of the profile's, "
+        "e.g. a first look at a long budget; the steps are in each cell's key",
+    )
     parser.add_argument("--out", type=Path, default=None, help="JSONL results file")
     parser.add_argument("--dry-run", action="store_true", help="list the cells, run nothing")
     parser.add_argument(
@@ -542,6 +549,13 @@ def main(argv: list[str] | None = None) -> int:
         algos = [a for a in algos if a not in NEEDS_IMITATION]
     envs = _csv(args.envs) if args.envs else list(profile.envs)
     demos = [int(d) for d in _csv(args.demos)] if args.demos else None
+    if args.lfo_steps is not None:
+        if args.lfo_steps <= 0:
+            parser.error(f"--lfo-steps must be > 0, got {args.lfo_steps}")
+        # the budget is in every key: these cells never stand for the profile's own
+        profile = dataclasses.replace(
+            profile, lfo_budget={env: args.lfo_steps for env in profile.lfo_budget}
+        )
     cells = build_cells(
         profile,
         algos=algos,

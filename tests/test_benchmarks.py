@@ -138,6 +138,44 @@ def test_budget_option_selects_the_adversarial_budgets(capsys) -> None:
     assert variants("all") == {"equal-budget", "own-budget", "long-budget"}
 
 
+def test_lfo_steps_option_sets_sail_and_iupe_budgets(capsys) -> None:
+    from benchmarks import run
+
+    run.main(
+        [
+            "--profile",
+            "paper",
+            "--algos",
+            "sail,iupe,bco",
+            "--envs",
+            "CartPole-v1",
+            "--seeds",
+            "1",
+            "--demos",
+            "25",
+            "--dry-run",
+            "--lfo-steps",
+            "12345",
+        ]
+    )
+    keys = [line.split(" ")[0] for line in capsys.readouterr().out.splitlines()[:-1]]
+    steps = {k.split("|")[0]: int(k.split("|")[5]) for k in keys}
+    assert steps == {"sail": 12345, "iupe": 12345, "bco": 2 * 5000}  # BCO's phase is its own
+    with pytest.raises(SystemExit):
+        run.main(["--profile", "paper", "--dry-run", "--lfo-steps", "0"])
+    assert "--lfo-steps must be > 0" in capsys.readouterr().err
+
+
+def test_mujoco_profile_is_hopper_and_halfcheetah_at_a_million_steps() -> None:
+    from benchmarks.run import PROFILES
+
+    profile = PROFILES["mujoco"]
+    assert profile.envs == ("Hopper", "HalfCheetah")
+    assert profile.lfo_budget == {"Hopper": 1_000_000, "HalfCheetah": 1_000_000}
+    assert profile.demo_counts("sail") == (4, 25) and profile.demo_counts("bc") == (4, 25)
+    assert profile.demo_counts("bco") == (4,)
+
+
 @requires_imitation
 def test_full_npz_keeps_the_teacher_actions(tmp_path) -> None:
     from benchmarks.harness import load_transitions_with_actions
