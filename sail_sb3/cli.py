@@ -144,7 +144,13 @@ def _load_teacher(env_id: str, kind: str, cache_dir: Path | None) -> Any:
 def _describe_teacher(teacher: Any, env_id: str, cache_dir: Path | None) -> str:
     """Where a loaded teacher came from: ``scripted (...)`` or the zip path."""
     from sail_sb3.envs.pixels import StateTeacher
-    from sail_sb3.teachers import ScriptedTeacher, committed_teacher_dir, teacher_path
+    from sail_sb3.teachers import (
+        ObsNormalizedTeacher,
+        ScriptedTeacher,
+        committed_teacher_dir,
+        obs_normalization_path,
+        teacher_path,
+    )
 
     if isinstance(teacher, StateTeacher):
         return f"privileged state teacher ({teacher.name})"
@@ -156,6 +162,9 @@ def _describe_teacher(teacher: Any, env_id: str, cache_dir: Path | None) -> str:
         candidates.append(committed / candidates[0].name)
     for candidate in candidates:
         if candidate.is_file():
+            stats = obs_normalization_path(candidate)
+            if isinstance(teacher, ObsNormalizedTeacher) and stats.is_file():
+                return f"{candidate} (observations normalised with {stats.name})"
             return str(candidate)
     return type(teacher).__name__
 
@@ -224,7 +233,7 @@ def _cmd_teacher(args: argparse.Namespace) -> int:
     if args.train:
         if args.kind == "scripted":
             raise CLIError("--train trains an SB3 teacher: use --kind trained or auto")
-        from sail_sb3.teachers import teacher_path, train_teacher
+        from sail_sb3.teachers import train_teacher
 
         teacher = train_teacher(
             env_id,
@@ -233,7 +242,7 @@ def _cmd_teacher(args: argparse.Namespace) -> int:
             cache_dir=args.cache_dir,
             progress_bar=True,
         )
-        source = str(teacher_path(env_id, args.cache_dir))
+        source = _describe_teacher(teacher, env_id, args.cache_dir)
     else:
         if args.timesteps is not None:
             raise CLIError("--timesteps only applies with --train")

@@ -557,3 +557,16 @@ def test_bad_observation_statistics_are_refused(
     obs_normalization_path(tmp_path / "Pendulum-v1.zip").write_text(content)
     with pytest.raises(ValueError, match=needle.replace("(", r"\(").replace(")", r"\)")):
         load_teacher("Pendulum-v1", kind="trained", cache_dir=tmp_path)
+
+
+def test_cli_says_a_teacher_acts_on_normalised_observations(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from sail_sb3.cli import main
+
+    _normalised_pendulum_recipe(monkeypatch)
+    args = ["teacher", "--env", "Pendulum-v1", "--kind", "trained", "--cache-dir", str(tmp_path)]
+    assert main([*args, "--train", "--episodes", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "observations normalised with Pendulum-v1.obs_norm.json" in out
+    assert (tmp_path / "Pendulum-v1.obs_norm.json").is_file()
