@@ -347,6 +347,8 @@ IMAGES_ESTIMATE = "see benchmarks/README.md: run subsets with --algos/--envs/--s
 
 #: MuJoCo locomotion (the ``mujoco`` extra) with rl-zoo3's PPO teachers, trained here on
 #: normalised observations (``sail_sb3.teachers.recipes``, ``benchmarks/teachers/README.md``).
+#: HalfCheetah's ships; Hopper's first run missed its band and is not shipped, so Hopper's
+#: cells need ``sail-sb3 teacher --env Hopper --kind trained --train`` first.
 MUJOCO_ENVS = ("Hopper", "HalfCheetah")
 
 PROFILES["mujoco"] = Profile(

@@ -198,7 +198,17 @@ def test_train_teacher_saves_a_loadable_zip(tmp_path: Path) -> None:
     )
 
 
-@pytest.mark.parametrize("name", sorted(shipped_trained_teachers()))
+#: Shipped teachers of MuJoCo envs (they need the ``mujoco`` extra to be evaluated).
+_MUJOCO_TEACHERS = {"InvertedPendulum", "Hopper", "HalfCheetah"}
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=requires_mujoco) if n in _MUJOCO_TEACHERS else n
+        for n in sorted(shipped_trained_teachers())
+    ],
+)
 def test_committed_trained_teacher_in_band(name: str) -> None:
     # every teacher the shipped results.json says passed its band ships, and still passes it
     directory = committed_teacher_dir()
@@ -570,3 +580,17 @@ def test_cli_says_a_teacher_acts_on_normalised_observations(
     out = capsys.readouterr().out
     assert "observations normalised with Pendulum-v1.obs_norm.json" in out
     assert (tmp_path / "Pendulum-v1.obs_norm.json").is_file()
+
+
+@requires_mujoco
+def test_shipped_halfcheetah_acts_on_normalised_observations() -> None:
+    from stable_baselines3 import PPO
+
+    from sail_sb3.teachers import ObsNormalizedTeacher, obs_normalization_path
+
+    directory = committed_teacher_dir()
+    assert directory is not None
+    assert obs_normalization_path(directory / "HalfCheetah.zip").is_file()
+    teacher = load_teacher("HalfCheetah", kind="trained")
+    assert isinstance(teacher, ObsNormalizedTeacher) and isinstance(teacher.model, PPO)
+    assert teacher.obs_normalization.mean.shape == (17,)
