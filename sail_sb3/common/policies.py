@@ -126,9 +126,9 @@ class LfOPolicy(BasePolicy):
         ortho_init: initialise the MLP as SB3's ``ActorCriticPolicy`` does
             (:func:`~sail_sb3.common.networks.orthogonal_init`: orthogonal weights, gain
             ``sqrt(2)`` in the hidden layers and 0.01 on the output, zero biases) instead of
-            PyTorch's default. Off by default (the published discrete results were made
-            without it); the ``continuous`` benchmark profile turns it on, where cloning small
-            actions needs it (InvertedPendulum, ``benchmarks/results/bc_loss.md``).
+            PyTorch's default. Off by default (the published results were made without it);
+            cloning actions a thousandth of the action range needs it (InvertedPendulum,
+            ``benchmarks/results/bc_loss.md``).
     """
 
     action_head: ActionHead
