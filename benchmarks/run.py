@@ -351,11 +351,36 @@ IMAGES_ESTIMATE = "see benchmarks/README.md: run subsets with --algos/--envs/--s
 #: cells need ``sail-sb3 teacher --env Hopper --kind trained --train`` first.
 MUJOCO_ENVS = ("Hopper", "HalfCheetah")
 
+#: GAIL/GAIfO's generator on MuJoCo: imitation's own tuned configuration for GAIL on
+#: seals/HalfCheetah-v0 (benchmarking/example_gail_seals_half_cheetah_best_hp_eval.json in the
+#: imitation repository: PPO with these values, 8 envs x 512 steps, pi and vf 2 x 32
+#: (``FeedForward32Policy``), observations standardised in the policy by
+#: ``NormalizeFeaturesExtractor``; discriminator batch 8192, 512 generator transitions kept, 8
+#: updates per round) for both envs. imitation trains it for 10M steps; the profile gives 1M.
+IMITATION_GAIL_MUJOCO: dict[str, Any] = {
+    "n_envs": 8,
+    "normalize_obs": True,
+    "demo_batch_size": 8192,
+    "gen_replay_buffer_capacity": 512,
+    "n_disc_updates_per_round": 8,
+    "gen_kwargs": {
+        "n_steps": 512,
+        "batch_size": 64,
+        "clip_range": 0.1,
+        "ent_coef": 3.992371122209408e-06,
+        "gae_lambda": 0.95,
+        "gamma": 0.95,
+        "learning_rate": 0.00026250519057717037,
+        "max_grad_norm": 0.8,
+        "n_epochs": 5,
+        "vf_coef": 0.11483689492120866,
+        "policy_kwargs": {"net_arch": [32, 32]},
+    },
+}
+
 PROFILES["mujoco"] = Profile(
     envs=MUJOCO_ENVS,
-    # GAIL and GAIfO are not in this profile yet: rl-zoo3's MuJoCo PPO needs VecNormalize,
-    # which their generator does not have (the PPO without it is not rl-zoo3's recipe).
-    algos=("sail", "bco", "bc"),
+    algos=("sail", "bco", "bc", "gaifo", "gail"),
     seeds=3,
     demos=(4, 25),
     baseline_demos=(4,),
@@ -368,7 +393,10 @@ PROFILES["mujoco"] = Profile(
         "sail": dict(CONTINUOUS_LFO),
         "bco": dict(CONTINUOUS_LFO),
         "bc": {"n_batches": 3000, "net_arch": [64, 64]},
+        "gaifo": IMITATION_GAIL_MUJOCO,
+        "gail": IMITATION_GAIL_MUJOCO,
     },
+    adversarial_label="10x-short",
     eval_episodes=100,
     curve_freq=50_000,
     curve_episodes=10,

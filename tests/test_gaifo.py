@@ -138,3 +138,44 @@ def test_same_seed_same_run_different_seed_differs(demos) -> None:
     np.testing.assert_array_equal(a_probs, b_probs)  # identical weights
     assert a_hist == b_hist  # identical logged losses, round by round
     assert not np.array_equal(a_probs, c_probs) and a_hist != c_hist
+
+
+@requires_imitation
+def test_normalize_obs_standardises_the_generator_and_survives_save_load(tmp_path) -> None:
+    from imitation.policies.base import NormalizeFeaturesExtractor
+
+    env = "Pendulum-v1"  # observations of scale ~1-8: the running statistics must move
+    box_demos = collect_trajectories(scripted_teacher(env), env, 2)
+    model = GAIFO("MlpPolicy", env, demonstrations=box_demos, seed=0, normalize_obs=True, **TINY)
+    for policy_part in (model.policy.features_extractor, model.policy.pi_features_extractor):
+        assert isinstance(policy_part, NormalizeFeaturesExtractor)
+    norm = model.policy.features_extractor.normalize
+    assert np.allclose(norm.running_var.numpy(), 1.0)  # RunningNorm's initial state
+    model.learn(256)
+    # PPO's epochs ran the generator's observations through it: the statistics are theirs
+    assert not np.allclose(norm.running_var.numpy(), 1.0)
+    assert float(norm.running_var[2]) > 1.0  # the angular velocity, in [-8, 8]
+    path = model.save(tmp_path / "gaifo_norm")
+    loaded = GAIFO.load(path)
+    np.testing.assert_array_equal(
+        loaded.policy.features_extractor.normalize.running_mean.numpy(),
+        norm.running_mean.numpy(),
+    )
+    obs = np.random.default_rng(0).normal(size=(16, 3)).astype(np.float32)
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
+
+
+@requires_imitation
+def test_normalize_obs_refuses_a_second_features_extractor(demos) -> None:
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    with pytest.raises(ValueError, match="features_extractor_class"):
+        GAIFO(
+            "MlpPolicy",
+            ENV,
+            demonstrations=demos,
+            normalize_obs=True,
+            gen_kwargs={"policy_kwargs": {"features_extractor_class": FlattenExtractor}},
+        )

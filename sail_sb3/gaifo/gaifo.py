@@ -76,6 +76,28 @@ def _on_policy_class(gen_algo: Any) -> type[Any]:
     )
 
 
+def _normalized_policy_kwargs(policy_kwargs: Any, obs_space: Any) -> dict[str, Any]:
+    """The generator's ``policy_kwargs`` with imitation's observation-normalising extractor."""
+    from imitation.policies.base import NormalizeFeaturesExtractor
+    from stable_baselines3.common.preprocessing import is_image_space
+
+    if is_image_space(obs_space, check_channels=False):
+        raise ValueError(
+            "normalize_obs=True is for vector observations; on images the CNN policy already "
+            "scales pixels to [0, 1]"
+        )
+    kwargs = dict(policy_kwargs or {})
+    if "features_extractor_class" in kwargs:
+        raise ValueError(
+            "normalize_obs=True sets the generator's features_extractor_class "
+            "(imitation's NormalizeFeaturesExtractor); pass either normalize_obs=True or "
+            f"gen_kwargs['policy_kwargs']['features_extractor_class'], not both "
+            f"(got {kwargs['features_extractor_class']!r})"
+        )
+    kwargs["features_extractor_class"] = NormalizeFeaturesExtractor
+    return kwargs
+
+
 def placeholder_transitions(demos: StateDemonstrations, action_space: Any) -> Any:
     """``imitation`` ``Transitions`` of observation-only demonstrations, with placeholder actions.
 
@@ -148,6 +170,13 @@ class GAIfO:
         gen_algo: the generator: ``"ppo"`` (default), ``"a2c"`` or an SB3 on-policy class.
         gen_kwargs: keyword arguments of the generator's constructor; for PPO they update
             :data:`DEFAULT_PPO_KWARGS` (rl-zoo3's CartPole settings).
+        normalize_obs: standardise the generator policy's observations with running
+            statistics (``imitation``'s ``NormalizeFeaturesExtractor`` with ``RunningNorm``, as
+            imitation's own MuJoCo GAIL configurations do). rl-zoo3's MuJoCo PPO recipes need
+            normalised observations; SB3's ``VecNormalize`` would not do here, because it would
+            also change what the discriminator compares with the raw demonstrations. The
+            statistics live in the policy, so they are saved with it (loading such a model
+            needs ``imitation``). Vector observations only (the CNN policy scales pixels).
         n_envs: parallel generator environments when ``env`` is an id.
         demo_batch_size: expert transitions per discriminator step (as many generator ones are
             added); reduced to the number of demonstration transitions if larger (``imitation``
@@ -190,6 +219,7 @@ class GAIfO:
         seed: int | None = None,
         gen_algo: Any = "ppo",
         gen_kwargs: Mapping[str, Any] | None = None,
+        normalize_obs: bool = False,
         n_envs: int = DEFAULT_N_ENVS,
         demo_batch_size: int = 1024,
         n_disc_updates_per_round: int = 8,
@@ -243,6 +273,11 @@ class GAIfO:
 
         kwargs: dict[str, Any] = dict(DEFAULT_PPO_KWARGS) if algo_cls is PPO else {}
         kwargs.update(gen_kwargs or {})
+        self.normalize_obs = bool(normalize_obs)
+        if self.normalize_obs:
+            kwargs["policy_kwargs"] = _normalized_policy_kwargs(
+                kwargs.get("policy_kwargs"), venv.observation_space
+            )
         self.gen_algo = algo_cls(
             policy, venv, seed=seed, verbose=self.verbose, device=device, **kwargs
         )
@@ -438,7 +473,8 @@ class GAIfO:
 
         Continuing adversarial training from a saved model is not supported (the
         discriminator is not saved); build a new :class:`GAIfO` for that. Does not need
-        ``imitation``.
+        ``imitation``, unless the model was built with ``normalize_obs=True`` (its policy's
+        features extractor is imitation's).
 
         Args:
             path: the zip written by :meth:`save`.
