@@ -16,7 +16,7 @@ import pytest
 import scipy.stats
 
 from benchmarks import ablation, stats
-from benchmarks.harness import load_records
+from benchmarks.harness import RESULTS_DIR, load_records
 from benchmarks.run import CONTINUOUS_LFO, N_ACTIONS
 
 pytest.importorskip("rliable")
@@ -234,7 +234,7 @@ def test_default_grid_shape_and_keys() -> None:
     assert len(cells) == 4 * 13 * 10  # 9 paper-budget + 4 converged configurations per env
     keys = {c.key for c in cells}
     assert len(keys) == len(cells)
-    results = Path(ablation.__file__).parent / "results"
+    results = RESULTS_DIR
     other = {
         r["key"]
         for p in results.glob("*.jsonl")

@@ -1,0 +1,5 @@
+"""``python -m benchmarks.ablation``."""
+
+from benchmarks.ablation.cli import main
+
+raise SystemExit(main())
