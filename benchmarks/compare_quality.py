@@ -9,6 +9,15 @@ issue "Continuous actions" against the discrete results recorded before it:
 
 Per env: P mean and std of each file over the seeds both have, the per-seed differences, and a
 95% bootstrap confidence interval of the mean difference (10,000 resamples of the seeds).
+
+``--variants A,B`` compares two configurations instead: the cells of variant ``A`` in the first
+file with those of variant ``B`` in the second (which may be the same file), matched by env,
+demonstrations, budget and seed, e.g. full SAIL against its loop on HalfCheetah::
+
+    python -m benchmarks.compare_quality benchmarks/results/grid-mujoco.jsonl \
+        benchmarks/results/grid-mujoco.jsonl --algo sail --variants loop-only,default
+
+and adds rliable's probability that a run of ``B`` beats a run of ``A``, with its CI.
 """
 
 from __future__ import annotations
@@ -24,19 +33,38 @@ from benchmarks.harness import load_records
 from sail_sb3.common.compat import canonical_env_name
 
 
-def _by_cell(path: Path) -> dict[tuple[str, str, int, int, int], float]:
+def _by_cell(
+    path: Path, *, variant: str | None = None, algo: str | None = None
+) -> dict[tuple[str, str, int, int, int], float]:
+    """P of each cell; with ``variant``, only that variant's cells, keyed without its name."""
     out = {}
     for r in load_records(path):
-        key = (canonical_env_name(r["env"]), r["variant"], r["n_demos"], r["timesteps"], r["seed"])
+        if algo is not None and r["algo"] != algo:
+            continue
+        if variant is not None and r["variant"] != variant:
+            continue
+        label = "" if variant is not None else r["variant"]
+        key = (canonical_env_name(r["env"]), label, r["n_demos"], r["timesteps"], r["seed"])
         out[key] = float(r["p"])
     return out
 
 
-def compare(before: Path, after: Path, *, resamples: int = 10_000) -> list[str]:
-    """Markdown rows comparing the cells present in both files."""
-    a, b = _by_cell(before), _by_cell(after)
+def compare(
+    before: Path,
+    after: Path,
+    *,
+    resamples: int = 10_000,
+    variants: tuple[str, str] | None = None,
+    algo: str | None = None,
+) -> list[str]:
+    """Markdown rows comparing the cells present in both files (or, with ``variants``, the
+    first variant's cells in ``before`` with the second's in ``after``)."""
+    va, vb = variants or (None, None)
+    a, b = _by_cell(before, variant=va, algo=algo), _by_cell(after, variant=vb, algo=algo)
     common = sorted(set(a) & set(b))
     rng = np.random.default_rng(0)
+    if variants is not None:
+        return _compare_variants(a, b, common, variants, rng, resamples)
     rows = [
         "| env | variant | demos | env steps | seeds | P before | P after | after - before "
         "(per seed) | mean diff [95% CI] |",
@@ -59,6 +87,41 @@ def compare(before: Path, after: Path, *, resamples: int = 10_000) -> list[str]:
     return rows
 
 
+def _compare_variants(
+    a: dict[tuple[str, str, int, int, int], float],
+    b: dict[tuple[str, str, int, int, int], float],
+    common: list[tuple[str, str, int, int, int]],
+    variants: tuple[str, str],
+    rng: np.random.Generator,
+    resamples: int,
+) -> list[str]:
+    from benchmarks import stats
+
+    va, vb = variants
+    rows = [
+        f"| env | demos | env steps | seeds | P {va} | P {vb} | {vb} - {va} (per seed) | "
+        f"mean diff [95% CI] | P({vb} > {va}) [95% CI] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    groups: dict[tuple[str, int, int], list[int]] = {}
+    for env, _, n, steps, seed in common:
+        groups.setdefault((env, n, steps), []).append(seed)
+    for (env, n, steps), seeds in sorted(groups.items()):
+        pa = np.array([a[(env, "", n, steps, s)] for s in seeds])
+        pb = np.array([b[(env, "", n, steps, s)] for s in seeds])
+        diff = pb - pa
+        boot = rng.choice(diff, size=(resamples, len(diff)), replace=True).mean(axis=1)
+        lo, hi = np.percentile(boot, [2.5, 97.5])
+        imp = stats.improvement(pb, pa)
+        rows.append(
+            f"| {env} | {n} | {steps} | {len(seeds)} | {pa.mean():.3f} ± {pa.std():.3f} | "
+            f"{pb.mean():.3f} ± {pb.std():.3f} | {', '.join(f'{d:+.3f}' for d in diff)} | "
+            f"{diff.mean():+.3f} [{lo:+.3f}, {hi:+.3f}] | {imp.p:.2f} "
+            f"[{imp.ci[0]:.2f}, {imp.ci[1]:.2f}] |"
+        )
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -66,15 +129,33 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("before", type=Path)
     parser.add_argument("after", type=Path)
     parser.add_argument("--out", type=Path, default=None, help="write the table here too")
+    parser.add_argument(
+        "--variants",
+        default=None,
+        help="A,B: compare variant A's cells in BEFORE with variant B's in AFTER (the same "
+        "file is fine), matched by env, demonstrations, budget and seed",
+    )
+    parser.add_argument("--algo", default=None, help="only this algorithm's records")
     args = parser.parse_args(argv)
-    rows = compare(args.before, args.after)
+    variants = None
+    if args.variants is not None:
+        names = [v.strip() for v in args.variants.split(",")]
+        if len(names) != 2 or not all(names):
+            parser.error(f"--variants takes two names, A,B; got {args.variants!r}")
+        variants = (names[0], names[1])
+    rows = compare(args.before, args.after, variants=variants, algo=args.algo)
     command = shlex.join(sys.argv[1:] if argv is None else argv)
     text = "\n".join(
         [
             *rows,
             "",
-            f"Written by `python -m benchmarks.compare_quality {command}`: the cells (env, "
-            "variant, demonstrations, budget, seed) present in both files.",
+            f"Written by `python -m benchmarks.compare_quality {command}`: "
+            + (
+                "the cells (env, variant, demonstrations, budget, seed) present in both files."
+                if variants is None
+                else f"{variants[0]}'s cells in the first file against {variants[1]}'s in the "
+                "second, matched by (env, demonstrations, budget, seed)."
+            ),
         ]
     )
     print(text)

@@ -269,3 +269,59 @@ def test_images_profile_runs_cnn_cells(tmp_path) -> None:
     for r in records.values():
         assert np.isfinite(r["p"]) and r["peak_rss_mb"] > 0
         assert r["teacher_return"] > r["random_return"]
+
+
+def test_compare_quality_variants_pairs_seeds_and_scores_improvement(tmp_path) -> None:
+    import json
+
+    from benchmarks import compare_quality
+
+    path = tmp_path / "grid.jsonl"
+    rows = []
+    for seed, (loop, full) in enumerate([(0.2, 0.3), (0.5, 0.4), (0.1, 0.6)]):
+        for variant, p in (("loop-only", loop), ("default", full)):
+            rows.append(
+                dict(
+                    algo="sail",
+                    env="HalfCheetah-v4",
+                    variant=variant,
+                    n_demos=4,
+                    seed=seed,
+                    timesteps=200_000,
+                    p=p,
+                )
+            )
+    # another algorithm's record and an unpaired seed are left out
+    rows.append(
+        dict(
+            algo="bc",
+            env="HalfCheetah-v4",
+            variant="default",
+            n_demos=4,
+            seed=0,
+            timesteps=200_000,
+            p=9.0,
+        )
+    )
+    rows.append(
+        dict(
+            algo="sail",
+            env="HalfCheetah-v4",
+            variant="default",
+            n_demos=4,
+            seed=7,
+            timesteps=200_000,
+            p=9.0,
+        )
+    )
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    table = compare_quality.compare(path, path, variants=("loop-only", "default"), algo="sail")
+    assert len(table) == 3  # header, rule, one (env, demos, budget) row
+    cells = [c.strip() for c in table[2].strip("|").split("|")]
+    assert cells[:4] == ["HalfCheetah", "4", "200000", "3"]
+    assert cells[6] == "+0.100, -0.100, +0.500"
+    assert cells[7].startswith("+0.167 [")
+    # rliable's probability of improvement: 7 of the 9 (full, loop) run pairs favour full
+    assert cells[8].startswith("0.78 [")
+    with pytest.raises(SystemExit):
+        compare_quality.main([str(path), str(path), "--variants", "default"])
