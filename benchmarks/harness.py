@@ -183,6 +183,8 @@ class _BC:
         n_batches: int = 3000,
         net_arch: list[int] | None = None,
         policy: str = "MlpPolicy",
+        normalize_obs: bool = False,
+        n_epochs: int | None = None,
         **kwargs: Any,
     ):
         import tempfile
@@ -210,15 +212,21 @@ class _BC:
                 lr_schedule=lambda _: torch.finfo(torch.float32).max,  # BC's own optimiser
                 **({"net_arch": list(net_arch)} if net_arch is not None else {}),
             )
-        elif net_arch is not None:  # imitation's FeedForward32Policy, another width
+        elif net_arch is not None or normalize_obs:  # imitation's FeedForward32Policy, another
+            # width; normalize_obs: observations standardised in the policy, as imitation's
+            # MuJoCo BC configurations do (NormalizeFeaturesExtractor with RunningNorm)
+            from imitation.policies.base import NormalizeFeaturesExtractor
             from stable_baselines3.common.policies import ActorCriticPolicy
 
+            extractor = {"features_extractor_class": NormalizeFeaturesExtractor}
             kwargs["policy"] = ActorCriticPolicy(
                 e.observation_space,
                 e.action_space,
                 lr_schedule=lambda _: torch.finfo(torch.float32).max,  # BC's own optimiser
-                net_arch=list(net_arch),
+                net_arch=list(net_arch) if net_arch is not None else [32, 32],
+                **(extractor if normalize_obs else {}),
             )
+        self.n_epochs = None if n_epochs is None else int(n_epochs)
         self.trainer = bc.BC(
             observation_space=obs_space,
             action_space=e.action_space,
@@ -231,7 +239,10 @@ class _BC:
         self.last_train_stats: dict[str, float] = {}
 
     def learn(self, total_timesteps: int = 0, callback: Any = None) -> _BC:
-        self.trainer.train(n_batches=self.n_batches, progress_bar=False, log_interval=10**9)
+        if self.n_epochs is not None:  # whole passes over the demonstrations (imitation's)
+            self.trainer.train(n_epochs=self.n_epochs, progress_bar=False, log_interval=10**9)
+        else:
+            self.trainer.train(n_batches=self.n_batches, progress_bar=False, log_interval=10**9)
         return self
 
     def predict(self, *args: Any, **kwargs: Any) -> Any:

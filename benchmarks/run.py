@@ -378,6 +378,18 @@ IMITATION_GAIL_MUJOCO: dict[str, Any] = {
     },
 }
 
+#: BC on MuJoCo: imitation's tuned configuration for seals/HalfCheetah-v0
+#: (benchmarking/example_bc_seals_half_cheetah_best_hp_eval.json: 2 x 32 policy with
+#: NormalizeFeaturesExtractor, Adam lr 0.0081, L2 weight 0.0057, batch 64, 20 epochs).
+IMITATION_BC_MUJOCO: dict[str, Any] = {
+    "normalize_obs": True,
+    "net_arch": [32, 32],
+    "batch_size": 64,
+    "l2_weight": 0.005728455628518169,
+    "optimizer_kwargs": {"lr": 0.008056922426724927},
+    "n_epochs": 20,
+}
+
 PROFILES["mujoco"] = Profile(
     envs=MUJOCO_ENVS,
     algos=("sail", "bco", "bc", "gaifo", "gail"),
@@ -392,7 +404,7 @@ PROFILES["mujoco"] = Profile(
     kwargs={
         "sail": dict(CONTINUOUS_LFO),
         "bco": dict(CONTINUOUS_LFO),
-        "bc": {"n_batches": 3000, "net_arch": [64, 64]},
+        "bc": IMITATION_BC_MUJOCO,
         "gaifo": IMITATION_GAIL_MUJOCO,
         "gail": IMITATION_GAIL_MUJOCO,
     },
