@@ -390,6 +390,23 @@ def test_paper_preset_is_todays_default(cartpole_demos):
     assert _same_weights(default, paper)
 
 
+def test_loop_only_preset_trains_like_the_three_switches_off(cartpole_demos):
+    preset = cartpole(cartpole_demos, preset="loop-only")
+    switches = cartpole(
+        cartpole_demos, generator_loss=False, adversarial_loss=False, discriminator_filter=False
+    )
+    assert (preset.generator_loss, preset.adversarial_loss, preset.discriminator_filter) == (
+        False,
+        False,
+        False,
+    )
+    preset.learn(1500)
+    switches.learn(1500)
+    assert _same_weights(preset, switches)
+    assert "adversarial_loss" not in preset.last_train_stats  # the term never ran
+    assert "filter_kept_fraction" not in preset.last_train_stats
+
+
 def test_explicit_arguments_override_a_preset(cartpole_demos):
     model = cartpole(cartpole_demos, preset="paper", adversarial_coef=0.5, filter_weighting="soft")
     assert model.adversarial_coef == 0.5 and model.filter_weighting == "soft"
@@ -409,7 +426,7 @@ def test_a_preset_sets_what_is_not_passed_even_where_the_default_is_passed():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"preset": "fast"}, r"unknown preset 'fast'; known presets: \['paper'\]"),
+        ({"preset": "fast"}, r"unknown preset 'fast'; known presets: \['loop-only', 'paper'\]"),
         ({"preset": 1}, "unknown preset 1"),
         ({"filter_weighting": "medium"}, "filter_weighting must be one of 'hard', 'soft'"),
         ({"discriminator_input": "fake"}, "discriminator_input must be one of 'generated'"),

@@ -89,6 +89,15 @@ PRESETS: dict[str, dict[str, Any]] = {
         "disc_dropout": 0.5,
         "disc_batch_size": 8,
     },
+    # The iterated inverse-model cloning alone (IUPE without a goal filter): G's loss, the
+    # adversarial loss and D's filter off. It measured as good as the paper's configuration
+    # or better on every discrete env, MiniGrid and LunarLander (benchmarks/results/
+    # ablation.md, 10 seeds), at a smaller cost per iteration.
+    "loop-only": {
+        "generator_loss": False,
+        "adversarial_loss": False,
+        "discriminator_filter": False,
+    },
 }
 
 
@@ -190,7 +199,11 @@ class SAIL(LfOAlgorithm):
             ``disc_layers=2``, ``disc_dropout=0.5``, ``disc_batch_size=8``: today these are
             the defaults. It leaves the rest (``generator_action``,
             ``generator_on_interactions``, ``disc_seq_len``, ``disc_gradient_steps``, ...),
-            which the paper does not fix, to their defaults. ``None``: no preset.
+            which the paper does not fix, to their defaults. ``"loop-only"`` sets
+            ``generator_loss=False``, ``adversarial_loss=False``,
+            ``discriminator_filter=False``: the loop of M and pi alone, which measured as good
+            as the paper's configuration or better in the ablation (``benchmarks/results/
+            ablation.md``). ``None``: no preset.
         **kwargs: the shared LfO arguments of :class:`sail_sb3.common.lfo.LfOAlgorithm`
             (``n_random_steps``, ``n_steps``, ``batch_size``, ``idm_batch_size``,
             ``policy_gradient_steps``, ``idm_gradient_steps``, ``sample_labels``,
