@@ -91,8 +91,8 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
     # The iterated inverse-model cloning alone (IUPE without a goal filter): G's loss, the
     # adversarial loss and D's filter off. It measured as good as the paper's configuration
-    # or better on every discrete env, MiniGrid and LunarLander (benchmarks/results/
-    # ablation.md, 10 seeds), at a smaller cost per iteration.
+    # or better on the four discrete envs (benchmarks/results/ablation.md, 10 seeds) and on
+    # MiniGrid-Empty (report-images-variants.md, 5 seeds).
     "loop-only": {
         "generator_loss": False,
         "adversarial_loss": False,
