@@ -179,3 +179,15 @@ def test_normalize_obs_refuses_a_second_features_extractor(demos) -> None:
             normalize_obs=True,
             gen_kwargs={"policy_kwargs": {"features_extractor_class": FlattenExtractor}},
         )
+
+
+@requires_imitation
+def test_normalize_obs_refuses_image_observations() -> None:
+    from sail_sb3.envs.dot import moving_dot_controller
+
+    def dot_teacher(obs: np.ndarray) -> np.ndarray:
+        return np.array([moving_dot_controller(o) for o in obs])
+
+    frames = collect_trajectories(dot_teacher, "MovingDot-v0", 1, seed=0)
+    with pytest.raises(ValueError, match="normalize_obs=True is for vector observations"):
+        GAIFO("CnnPolicy", "MovingDot-v0", demonstrations=frames, n_envs=1, normalize_obs=True)
