@@ -414,11 +414,13 @@ PROFILES["mujoco"] = Profile(
     curve_episodes=10,
 )
 
-#: The mujoco profile's size: SAIL ~4 ms per env step on one core of this machine (the
-#: continuous profile's cells), so ~4,000 s per 1M-step cell plus ~300 s of curve and final
-#: evaluation (1000-step episodes); 2 envs x 3 seeds x 2 demo counts = 12 SAIL cells
-#: ~52,000 core-seconds; BCO and BC 18 cells under 100 s each: about 7.5 hours on 2 workers.
-MUJOCO_ESTIMATE = "30 cells, about 7.5 hours with --workers 2 (run subsets: --envs/--seeds)"
+#: The mujoco profile's size: SAIL ~1.2-2.9 ms per env step on one shared core of this
+#: machine (HalfCheetah at 200k steps: 240-580 s of training), so up to ~3,000 s per 1M-step
+#: cell plus ~300 s of curve and final evaluation (1000-step episodes); 2 envs x 3 seeds x 2
+#: demo counts = 12 SAIL cells ~40,000 core-seconds; GAIL and GAIfO 12 cells at 1M, ~740 s of
+#: training each (measured) plus evaluation, ~12,000; BCO and BC 18 cells under 100 s each:
+#: about 7.5 hours on 2 workers.
+MUJOCO_ESTIMATE = "42 cells, about 7.5 hours with --workers 2 (run subsets: --envs/--seeds)"
 
 
 def _csv(text: str) -> list[str]:
