@@ -49,6 +49,13 @@ def _by_cell(
     return out
 
 
+def _mean_ci(diff: np.ndarray, rng: np.random.Generator, resamples: int) -> tuple[float, float]:
+    """95% bootstrap confidence interval of the mean of ``diff`` (seeds resampled)."""
+    boot = rng.choice(diff, size=(resamples, len(diff)), replace=True).mean(axis=1)
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
 def compare(
     before: Path,
     after: Path,
@@ -77,8 +84,7 @@ def compare(
         pa = np.array([a[(env, variant, n, steps, s)] for s in seeds])
         pb = np.array([b[(env, variant, n, steps, s)] for s in seeds])
         diff = pb - pa
-        boot = rng.choice(diff, size=(resamples, len(diff)), replace=True).mean(axis=1)
-        lo, hi = np.percentile(boot, [2.5, 97.5])
+        lo, hi = _mean_ci(diff, rng, resamples)
         rows.append(
             f"| {env} | {variant} | {n} | {steps} | {len(seeds)} | {pa.mean():.3f} ± "
             f"{pa.std():.3f} | {pb.mean():.3f} ± {pb.std():.3f} | "
@@ -110,8 +116,7 @@ def _compare_variants(
         pa = np.array([a[(env, "", n, steps, s)] for s in seeds])
         pb = np.array([b[(env, "", n, steps, s)] for s in seeds])
         diff = pb - pa
-        boot = rng.choice(diff, size=(resamples, len(diff)), replace=True).mean(axis=1)
-        lo, hi = np.percentile(boot, [2.5, 97.5])
+        lo, hi = _mean_ci(diff, rng, resamples)
         imp = stats.improvement(pb, pa)
         rows.append(
             f"| {env} | {n} | {steps} | {len(seeds)} | {pa.mean():.3f} ± {pa.std():.3f} | "
