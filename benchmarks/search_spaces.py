@@ -270,6 +270,39 @@ def ray_param_space(algo: str, fixed: set[str] | frozenset[str] = frozenset()) -
     return {n: p.tune_domain() for n, p in search_space(algo).items() if n not in fixed}
 
 
+def default_point(
+    algo: str, base_kwargs: dict[str, Any], fixed: set[str] | frozenset[str] = frozenset()
+) -> dict[str, Any]:
+    """The configuration a search starts from: the searched arguments at the values the
+    benchmark would use without a search (the profile's where it sets one, else the
+    constructor's default).
+
+    Args:
+        algo: the algorithm.
+        base_kwargs: the constructor arguments under the trial's (profile, ``--kwargs``).
+        fixed: arguments left out of the search.
+
+    Returns:
+        ``{argument: value}`` for every searched argument.
+
+    Raises:
+        ValueError: if a value the profile sets lies outside the search space (the search
+            could not represent the default configuration).
+    """
+    point = {}
+    for name, param in search_space(algo).items():
+        if name in fixed:
+            continue
+        value = base_kwargs.get(name, param.default)
+        if not param.contains(value):
+            raise ValueError(
+                f"{algo}'s {name} = {value!r} (the profile's) lies outside its search space; "
+                "widen the space in benchmarks/search_spaces.py or fix it with --kwargs"
+            )
+        point[name] = value
+    return point
+
+
 def suggest_all(
     trial: Any, algo: str, fixed: set[str] | frozenset[str] = frozenset()
 ) -> dict[str, Any]:

@@ -53,7 +53,13 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.harness import RESULTS_DIR, Cell, _make_algo, prepare
-from benchmarks.search_spaces import SEARCH_SPACES, ray_param_space, search_space, suggest_all
+from benchmarks.search_spaces import (
+    SEARCH_SPACES,
+    default_point,
+    ray_param_space,
+    search_space,
+    suggest_all,
+)
 from sail_sb3.common.compat import canonical_env_name, versions
 from sail_sb3.common.hyperparams import save_hyperparams
 from sail_sb3.seeds import EVAL_SEED, TUNE_SEED
@@ -229,9 +235,19 @@ def run_trial(setup: TrialSetup, params: dict[str, Any], report: Reporter) -> di
 
 
 def run_local(
-    setup: TrialSetup, *, trials: int, seed: int, fixed: set[str], reduction_factor: int
+    setup: TrialSetup,
+    *,
+    trials: int,
+    seed: int,
+    fixed: set[str],
+    reduction_factor: int,
+    start: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Optuna alone, in this process: TPE sampler, successive-halving pruner.
+
+    Args:
+        start: a configuration to run as trial 0 (``enqueue_trial``), e.g. the defaults;
+            ``None``: every trial is drawn.
 
     Returns:
         One record per trial (with ``trial``, ``state`` and, unless it failed, its reports).
@@ -246,6 +262,8 @@ def run_local(
             min_resource=setup.report_every, reduction_factor=reduction_factor
         ),
     )
+    if start is not None:
+        study.enqueue_trial(start)
     records: list[dict[str, Any]] = []
 
     def objective(trial: optuna.Trial) -> float:
@@ -260,7 +278,7 @@ def run_local(
             if trial.should_prune():
                 raise optuna.TrialPruned(f"pruned at {step} env steps (P {value:.3f})")
 
-        base = {"trial": trial.number}
+        base = {"trial": trial.number, "default": start is not None and trial.number == 0}
         try:
             record = run_trial(setup, params, report)
         except optuna.TrialPruned:
@@ -276,6 +294,8 @@ def run_local(
         return float(record["score"])
 
     study.optimize(objective, n_trials=trials, catch=(Exception,))
+    if start is not None and records and records[0]["params"] != start:
+        raise RuntimeError(f"Optuna did not run the enqueued configuration first: {records[0]}")
     return records
 
 
@@ -307,8 +327,11 @@ def run_ray(
     workers: int,
     storage: Path,
     name: str,
+    start: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Ray Tune: ``OptunaSearch`` (seeded) and ``ASHAScheduler``, one CPU per trial.
+
+    ``start``: a configuration ``OptunaSearch`` evaluates first (``points_to_evaluate``).
 
     Joins the cluster at ``address`` if one is given (``benchmarks`` travels with the job as a
     ``py_modules`` entry; the nodes need ``sail-sb3`` installed), else starts Ray on this
@@ -345,7 +368,9 @@ def run_ray(
             tune_config=tune.TuneConfig(
                 metric=METRIC,
                 mode="max",
-                search_alg=OptunaSearch(seed=seed),
+                search_alg=OptunaSearch(
+                    seed=seed, points_to_evaluate=[start] if start is not None else None
+                ),
                 scheduler=ASHAScheduler(
                     time_attr=TIME_ATTR,
                     max_t=max_t,
@@ -363,7 +388,11 @@ def run_ray(
             metrics = result.metrics or {}
             record = json.loads(metrics["record"]) if "record" in metrics else {}
             params = _plain(result.config or {})
-            base = {"trial": i, "ray_trial_id": metrics.get("trial_id")}
+            base = {
+                "trial": i,
+                "ray_trial_id": metrics.get("trial_id"),
+                "default": start is not None and params == start,
+            }
             if result.error is not None:
                 state = "failed"
                 record.setdefault("params", params)
@@ -397,7 +426,27 @@ def _print_trial(record: dict[str, Any]) -> None:
         what = f"pruned at {last[-1].get(TIME_ATTR, 0)} env steps"
     else:
         what = f"failed: {record.get('error')}"
-    print(f"trial {record['trial']}: {what}; {params}", flush=True)
+    tag = " (the default configuration)" if record.get("default") else ""
+    print(f"trial {record['trial']}{tag}: {what}; {params}", flush=True)
+
+
+def _default_line(records: list[dict[str, Any]]) -> str:
+    """What the enqueued default configuration scored, for the YAML comment."""
+    default = next((r for r in records if r.get("default")), None)
+    if default is None:
+        return "the default configuration did not run"
+    if default["state"] == "complete":
+        return (
+            f"the default configuration (trial {default['trial']}): mean P "
+            f"{default['score']:.3f} (P per seed {_short(default['p_per_seed'])})"
+        )
+    if default["state"] == "pruned":
+        last = (default.get("reports") or [{}])[-1]
+        return (
+            f"the default configuration (trial {default['trial']}): pruned at "
+            f"{last.get(TIME_ATTR, 0)} env steps (running P {last.get(METRIC, float('nan')):.3f})"
+        )
+    return f"the default configuration (trial {default['trial']}): failed"
 
 
 def _short(value: Any) -> str:
@@ -554,6 +603,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--seed", type=int, default=0, help="seed of the sampler (TPE / OptunaSearch)"
     )
     parser.add_argument(
+        "--enqueue-default",
+        action="store_true",
+        help="run the configuration the benchmark uses without a search (the profile's "
+        "arguments, else the constructors' defaults) as the first trial, so the search's "
+        "best is compared with it under the same protocol",
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         default=None,
@@ -613,6 +669,12 @@ def main(argv: list[str] | None = None) -> int:
     if fixed == set(space):
         parser.error("--kwargs fixes every searched argument: nothing left to search")
 
+    base_kwargs = {**profile.kwargs.get(args.algo, {}), **fixed_kwargs}
+    try:
+        first = default_point(args.algo, base_kwargs, fixed) if args.enqueue_default else None
+    except ValueError as exc:
+        parser.error(f"--enqueue-default: {exc}")
+
     timesteps = args.timesteps or default_timesteps(profile, args.algo, args.env)
     report_every = args.report_every or profile.curve_freq or timesteps
     seeds = args.seeds or profile.seeds
@@ -631,7 +693,7 @@ def main(argv: list[str] | None = None) -> int:
         seeds=seeds,
         episodes=args.episodes,
         report_every=report_every,
-        base_kwargs={**profile.kwargs.get(args.algo, {}), **fixed_kwargs},
+        base_kwargs=base_kwargs,
         demos_npz=Path(prepared["demos"]).read_bytes(),
         random_return=float(refs["random"]),
         teacher_return=float(refs["teacher"]),
@@ -653,6 +715,7 @@ def main(argv: list[str] | None = None) -> int:
             seed=args.seed,
             fixed=fixed,
             reduction_factor=args.reduction_factor,
+            start=first,
         )
     else:
         records = run_ray(
@@ -665,6 +728,7 @@ def main(argv: list[str] | None = None) -> int:
             workers=args.workers,
             storage=args.storage,
             name=study,
+            start=first,
         )
     wall = time.perf_counter() - start
 
@@ -701,6 +765,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"no trial completed ({summary}); nothing written but {jsonl}", file=sys.stderr)
         return 1
     best = max(complete, key=lambda r: r["score"])
+    default_line = _default_line(records) if first is not None else None
     entry = {"n_timesteps": timesteps, **best["kwargs"]}
     out = args.out or HYPERPARAMS_DIR / f"{args.algo}.yml"
     last_seed = TUNE_SEED + args.episodes - 1
@@ -712,6 +777,7 @@ def main(argv: list[str] | None = None) -> int:
             f"best score: mean P {best['score']:.3f} over training seeds 0..{seeds - 1} "
             f"(P per seed {_short(best['p_per_seed'])}), each on episodes "
             f"{TUNE_SEED}..{last_seed} (TUNE_SEED; never the held-out EVAL_SEED ones)",
+            *([default_line] if default_line else []),
             f"profile {args.profile}, {n_demos} {teacher} teacher trajectories, {stamp}",
             _stack_versions(),
         ]
@@ -727,6 +793,8 @@ def main(argv: list[str] | None = None) -> int:
         f"({summary}) -> {out}; trials in {jsonl}",
         flush=True,
     )
+    if default_line:
+        print(default_line, flush=True)
     return 0
 
 

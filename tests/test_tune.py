@@ -14,7 +14,13 @@ import numpy as np
 import pytest
 
 from benchmarks.harness import CURVE_SEED
-from benchmarks.search_spaces import SEARCH_SPACES, Param, ray_param_space, search_space
+from benchmarks.search_spaces import (
+    SEARCH_SPACES,
+    Param,
+    default_point,
+    ray_param_space,
+    search_space,
+)
 from sail_sb3.cli import main as cli_main
 from sail_sb3.common.hyperparams import load_hyperparams, save_hyperparams
 from sail_sb3.common.zoo import LinearSchedule
@@ -235,6 +241,30 @@ def test_search_spaces_cover_the_algorithms() -> None:
 
 
 @pytest.mark.parametrize("algo", sorted(SEARCH_SPACES))
+def test_space_defaults_are_the_constructors(algo: str) -> None:
+    import inspect
+
+    from sail_sb3 import BCO, IUPE, SAIL
+
+    cls = {"sail": SAIL, "iupe": IUPE, "bco": BCO}[algo]
+    signature: dict[str, Any] = {}
+    for klass in cls.__mro__:  # the leaf's defaults win over the shared loop's
+        for name, p in inspect.signature(klass.__init__).parameters.items():
+            signature.setdefault(name, p.default)
+    for name, param in search_space(algo).items():
+        assert signature[name] == param.default, (name, signature[name], param.default)
+    # the search's starting point: the profile's values over the constructors' defaults
+    point = default_point(algo, {"batch_size": 64, "policy": "MlpPolicy"}, {"n_steps"})
+    assert point == {
+        n: (64 if n == "batch_size" else p.default)
+        for n, p in search_space(algo).items()
+        if n != "n_steps"
+    }
+    with pytest.raises(ValueError, match="batch_size = 100 .* outside its search space"):
+        default_point(algo, {"batch_size": 100})
+
+
+@pytest.mark.parametrize("algo", sorted(SEARCH_SPACES))
 def test_optuna_draws_lie_in_the_space(algo: str) -> None:
     import optuna
 
@@ -357,11 +387,23 @@ def _check_outputs(out: Path, jsonl: Path, backend: str) -> None:
     assert load_hyperparams(out, env="Acrobot-v1") == {"n_steps": 7}  # kept
 
 
+def _check_default_trial(out: Path, jsonl: Path) -> None:
+    records = [json.loads(line) for line in jsonl.read_text().splitlines()]
+    defaults = [r for r in records if r["default"]]
+    assert len(defaults) == 1
+    # the searched arguments at the constructors' defaults (the paper profile sets none)
+    expected = {n: p.default for n, p in search_space("sail").items() if n not in FIXED}
+    assert defaults[0]["params"] == expected
+    assert f"the default configuration (trial {defaults[0]['trial']}): " in out.read_text()
+
+
 def test_tune_local_backend(tmp_path: Path, tune_cache: Path) -> None:
     save_hyperparams(tmp_path / "hp" / "sail.yml", "Acrobot-v1", {"n_steps": 7}, comment="mine")
-    rc, out, jsonl = _tune(tmp_path, tune_cache, "--backend", "local")
+    rc, out, jsonl = _tune(tmp_path, tune_cache, "--backend", "local", "--enqueue-default")
     assert rc == 0
     _check_outputs(out, jsonl, "local")
+    _check_default_trial(out, jsonl)
+    assert json.loads(jsonl.read_text().splitlines()[0])["default"]  # Optuna runs it first
     assert "# mine\nAcrobot-v1:" in out.read_text()
 
 
@@ -369,10 +411,11 @@ def test_tune_ray_backend(tmp_path: Path, tune_cache: Path) -> None:
     ray = pytest.importorskip("ray", reason="Ray is optional: pip install 'sail-sb3[ray]'")
     save_hyperparams(tmp_path / "hp" / "sail.yml", "Acrobot-v1", {"n_steps": 7})
     storage = tmp_path / "ray"
-    extra = ["--backend", "ray", "--workers", "1", "--storage", str(storage)]
+    extra = ["--backend", "ray", "--workers", "1", "--storage", str(storage), "--enqueue-default"]
     rc, out, jsonl = _tune(tmp_path, tune_cache, *extra)
     assert rc == 0
     _check_outputs(out, jsonl, "ray")
+    _check_default_trial(out, jsonl)
     assert not ray.is_initialized()  # shut down: this process started it
     assert any(storage.iterdir())  # the Tuner's storage_path
 
