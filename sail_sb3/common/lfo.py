@@ -143,6 +143,13 @@ class LfOAlgorithm(BaseAlgorithm):
         idm_input: M's input, ``"delta"`` (``[s, s'-s]``) or ``"concat"`` (``[s, s']``).
         idm_features_dim: image observations only: width of M's CNN encoder phi (SB3's
             ``NatureCNN``), the state features SAIL's G and D work on.
+        policy_averaging: weight ``a`` in ``[0, 1)`` of a running average of pi's weights
+            over iterations (Polyak averaging of the iterates): after each iteration's
+            behavioural cloning the policy that acts, predicts and is saved is
+            ``avg <- a * avg + (1 - a) * pi``, while pi's next update starts from its own
+            trained weights. ``0`` (default): no averaging, the paper's loop. It damps the
+            iteration-to-iteration swings of pi that M's changing labels cause. A loaded model
+            restarts the average from its saved (averaged) weights.
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).
@@ -187,6 +194,7 @@ class LfOAlgorithm(BaseAlgorithm):
         idm_net_arch: Sequence[int] = (32, 32),
         idm_input: str = "delta",
         idm_features_dim: int = 128,
+        policy_averaging: float = 0.0,
         policy_kwargs: dict[str, Any] | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -260,6 +268,9 @@ class LfOAlgorithm(BaseAlgorithm):
             raise ValueError(f"idm_input must be 'delta' or 'concat', got {idm_input!r}")
         self.idm_input = idm_input
         self.idm_features_dim = check_positive_int("idm_features_dim", idm_features_dim)
+        self.policy_averaging = check_probability("policy_averaging", policy_averaging)
+        if self.policy_averaging == 1.0:
+            raise ValueError("policy_averaging must be below 1 (1 would never update pi)")
         self._iteration = 0
         self.demonstrations: StateDemonstrations | None = None
         if init_setup_model:
@@ -377,6 +388,9 @@ class LfOAlgorithm(BaseAlgorithm):
             self.replay_buffer_size or (20_000 if image else 100_000)
         )
         self._idm_holdout_data: tuple[th.Tensor, th.Tensor, th.Tensor] | None = None
+        # policy_averaging: pi's own trained weights and their running average
+        self._policy_trained: list[th.Tensor] | None = None
+        self._policy_average: list[th.Tensor] | None = None
         self._open: list[tuple[list[np.ndarray], list[np.ndarray], float]] = []
 
     def _excluded_save_params(self) -> list[str]:
@@ -387,6 +401,8 @@ class LfOAlgorithm(BaseAlgorithm):
             "idm_buffer",
             "replay_buffer",
             "_idm_holdout_data",
+            "_policy_trained",
+            "_policy_average",
             "_open",
             "_np_rng",
             "_th_gen",
@@ -656,6 +672,7 @@ class LfOAlgorithm(BaseAlgorithm):
     def _behavioural_cloning(self, labels: th.Tensor) -> dict[str, float]:
         """Algorithm 1, line 9: improve pi (and a subclass's generator) on the labels."""
         obs, next_obs = self._teacher
+        self._restore_trained_policy()
         self.policy.set_training_mode(True)
         self._update_learning_rate(self._policy_optimizers())
         bc_losses: list[float] = []
@@ -687,7 +704,34 @@ class LfOAlgorithm(BaseAlgorithm):
                 self.action_head.mode(self.policy.action_params(obs)), labels
             )
         out[f"policy_label_{'agreement' if name == 'accuracy' else name}"] = value
+        self._average_policy()
         return out
+
+    @th.no_grad()
+    def _restore_trained_policy(self) -> None:
+        """policy_averaging: pi's update continues from its own weights, not the average."""
+        if self.policy_averaging == 0.0:
+            return
+        if self._policy_trained is not None:
+            for p, trained in zip(self.policy.parameters(), self._policy_trained, strict=True):
+                p.copy_(trained)
+        elif self._iteration > 1:  # a loaded model: its saved weights are the average so far
+            self._policy_average = [p.detach().clone() for p in self.policy.parameters()]
+
+    @th.no_grad()
+    def _average_policy(self) -> None:
+        """policy_averaging: keep pi's trained weights, put their running average in pi."""
+        if self.policy_averaging == 0.0:
+            return
+        params = list(self.policy.parameters())
+        self._policy_trained = [p.detach().clone() for p in params]
+        if self._policy_average is None:  # the first iterate
+            self._policy_average = [p.detach().clone() for p in params]
+            return
+        a = self.policy_averaging
+        for p, avg in zip(params, self._policy_average, strict=True):
+            avg.mul_(a).add_(p.detach(), alpha=1.0 - a)
+            p.copy_(avg)
 
     def _bc_loss(self, params: th.Tensor, labels: th.Tensor) -> th.Tensor:
         """pi's BC loss on internal labels: NLL, or (Box) MSE of the mean + NLL of the std."""
