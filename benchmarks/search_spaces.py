@@ -168,6 +168,14 @@ def _lfo_common() -> list[Param]:
             choices=(100, 250, 500, 1000),
             default=500,
         ),
+        Param(
+            "policy_averaging",
+            "choice",
+            "weight of the running average of pi's iterates that acts and is saved; 0 (the "
+            "paper's loop, the default) uses the last iterate, 0.9 averages over ~10 iterations.",
+            choices=(0.0, 0.5, 0.8, 0.9),
+            default=0.0,
+        ),
     ]
 
 
