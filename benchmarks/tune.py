@@ -278,7 +278,7 @@ def run_local(
             if trial.should_prune():
                 raise optuna.TrialPruned(f"pruned at {step} env steps (P {value:.3f})")
 
-        base = {"trial": trial.number, "default": start is not None and trial.number == 0}
+        base = {"trial": trial.number, "default": start is not None and params == start}
         try:
             record = run_trial(setup, params, report)
         except optuna.TrialPruned:
@@ -294,8 +294,6 @@ def run_local(
         return float(record["score"])
 
     study.optimize(objective, n_trials=trials, catch=(Exception,))
-    if start is not None and records and records[0]["params"] != start:
-        raise RuntimeError(f"Optuna did not run the enqueued configuration first: {records[0]}")
     return records
 
 
