@@ -183,10 +183,27 @@ def _label(algo: str, variant: str) -> str:
     return name if variant == "default" else f"{name} ({variant})"
 
 
+def _steps(n: int) -> str:
+    return (
+        f"{n // 1_000_000}M" if n % 1_000_000 == 0 else f"{n // 1000}k" if n % 1000 == 0 else str(n)
+    )
+
+
 def _groups(records: list[dict[str, Any]]) -> dict[tuple[str, str, str, int], list[dict]]:
+    """Runs by (algorithm, variant, env, trajectories). Runs of one variant at several budgets
+    in the same env are never pooled: the largest budget keeps the variant's name, each smaller
+    one is a variant of its own named with its budget (e.g. ``default, 200k steps``)."""
+    budgets: dict[tuple[str, str, str, int], set[int]] = defaultdict(set)
+    for r in records:
+        key = (r["algo"], r["variant"], canonical_env_name(r["env"]), int(r["n_demos"]))
+        budgets[key].add(int(r["timesteps"]))
     out: dict[tuple[str, str, str, int], list[dict]] = defaultdict(list)
     for r in records:
-        out[(r["algo"], r["variant"], canonical_env_name(r["env"]), int(r["n_demos"]))].append(r)
+        algo, variant, env = r["algo"], r["variant"], canonical_env_name(r["env"])
+        steps = int(r["timesteps"])
+        if steps != max(budgets[(algo, variant, env, int(r["n_demos"]))]):
+            variant = f"{variant}, {_steps(steps)} steps"
+        out[(algo, variant, env, int(r["n_demos"]))].append(r)
     return out
 
 

@@ -94,6 +94,20 @@ def test_report_renders_tables_and_plots(smoke, tmp_path) -> None:
     assert all(p.stat().st_size > 1000 for p in pngs)
 
 
+def test_report_keeps_budgets_of_one_variant_apart(smoke) -> None:
+    """Runs of one variant at two budgets in one env are two rows, never one pooled mean."""
+    sail = [r for r in load_records(smoke) if r["algo"] == "sail"]
+    assert sail
+    longer = [{**r, "timesteps": 2 * r["timesteps"], "p": r["p"] - 0.5} for r in sail]
+    groups = report._groups(sail + longer)
+    env, n = report.canonical_env_name(sail[0]["env"]), int(sail[0]["n_demos"])
+    short = f"default, {report._steps(sail[0]['timesteps'])} steps"
+    assert groups[("sail", "default", env, n)] == longer  # the largest budget keeps the name
+    assert groups[("sail", short, env, n)] == sail
+    rows, _ = report.table1(sail + longer, n)
+    assert any(row.startswith(f"| SAIL ({short}) |") for row in rows)
+
+
 def test_paper_grid_shape() -> None:
     profile = run.PROFILES["paper"]
     cells = run.build_cells(
