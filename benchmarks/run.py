@@ -119,6 +119,9 @@ class Profile:
             flattened; the report's "end of curve" column says whether they did.
         bco_random_per_action: BCO's random phase, ``|A| x`` this many steps.
         kwargs: constructor arguments per algorithm.
+        env_kwargs: constructor arguments per algorithm and env (canonical name), on top of
+            ``kwargs`` (rl-zoo3's per-env hyper-parameters; a key replaces ``kwargs``' value
+            whole, e.g. all of ``policy_kwargs``).
         eval_episodes: held-out evaluation episodes per record (and for the references).
         curve_freq, curve_episodes: learning-curve evaluation every this many env steps.
         demos_by_algo: trajectory counts of algorithms that use neither ``demos`` nor
@@ -140,6 +143,12 @@ class Profile:
     demos_by_algo: dict[str, tuple[int, ...]] = dataclasses.field(default_factory=dict)
     adversarial_label: str = "own-budget"
     long_budget: dict[str, int] = dataclasses.field(default_factory=dict)
+    env_kwargs: dict[str, dict[str, dict[str, Any]]] = dataclasses.field(default_factory=dict)
+
+    def kwargs_for(self, algo: str, env: str) -> dict[str, Any]:
+        """Constructor arguments of ``algo`` on ``env``: ``kwargs``, then ``env_kwargs``."""
+        per_env = self.env_kwargs.get(algo, {}).get(canonical_env_name(env), {})
+        return {**self.kwargs.get(algo, {}), **per_env}
 
     def demo_counts(self, algo: str) -> tuple[int, ...]:
         """Teacher-trajectory counts of ``algo`` in this profile."""
@@ -445,7 +454,7 @@ def build_cells(
     kinds = {env: auto_teacher_kind(env) if teacher == "auto" else teacher for env in envs}
 
     def add(algo: str, env: str, seed: int, n: int, steps: int, variant: str = "default") -> None:
-        kwargs = tuple(sorted(profile.kwargs.get(algo, {}).items()))
+        kwargs = tuple(sorted(profile.kwargs_for(algo, env).items()))
         cells.append(
             Cell(
                 algo=algo,

@@ -667,7 +667,7 @@ def main(argv: list[str] | None = None) -> int:
     if fixed == set(space):
         parser.error("--kwargs fixes every searched argument: nothing left to search")
 
-    base_kwargs = {**profile.kwargs.get(args.algo, {}), **fixed_kwargs}
+    base_kwargs = {**profile.kwargs_for(args.algo, args.env), **fixed_kwargs}
     try:
         first = default_point(args.algo, base_kwargs, fixed) if args.enqueue_default else None
     except ValueError as exc:

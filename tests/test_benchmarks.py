@@ -190,6 +190,28 @@ def test_mujoco_profile_is_hopper_and_halfcheetah_at_a_million_steps() -> None:
     assert profile.demo_counts("bco") == (4,)
 
 
+def test_env_kwargs_go_on_top_of_the_algorithm_kwargs_for_their_env_only() -> None:
+    import dataclasses
+
+    profile = dataclasses.replace(
+        run.PROFILES["smoke"],
+        kwargs={"sail": {"n_steps": 500, "policy_kwargs": {"net_arch": [8]}}},
+        env_kwargs={"sail": {"CartPole-v1": {"policy_kwargs": {"net_arch": [16]}}}},
+    )
+    cells = run.build_cells(
+        profile,
+        algos=["sail", "bco"],
+        envs=["CartPole-v1", "Acrobot-v1"],
+        seeds=1,
+        demos=[1],
+        teacher="scripted",
+    )
+    kwargs = {(c.algo, c.env): dict(c.kwargs) for c in cells}
+    assert kwargs[("sail", "CartPole-v1")] == {"n_steps": 500, "policy_kwargs": {"net_arch": [16]}}
+    assert kwargs[("sail", "Acrobot-v1")] == {"n_steps": 500, "policy_kwargs": {"net_arch": [8]}}
+    assert kwargs[("bco", "CartPole-v1")].get("policy_kwargs") is None
+
+
 @requires_imitation
 def test_full_npz_keeps_the_teacher_actions(tmp_path) -> None:
     from benchmarks.harness import load_transitions_with_actions
