@@ -26,7 +26,7 @@ from benchmarks.records import (
     append_record,
     code_version,
     failures_path,
-    finished_keys,
+    finished_keys,  # noqa: F401  (re-exported, as load_records)
     load_records,  # noqa: F401  (re-exported: the benchmarks read records through here)
     repair,
 )
@@ -370,6 +370,11 @@ def _thin(history: list[dict[str, float]], n: int = 100) -> list[dict[str, float
     return [history[i] for i in idx]
 
 
+def _same_kwargs(cell: Cell, recorded: Any) -> bool:
+    """Whether a record's ``kwargs`` are the cell's (compared as JSON)."""
+    return json.dumps(dict(cell.kwargs), sort_keys=True) == json.dumps(recorded, sort_keys=True)
+
+
 def run_cells(
     cells: Iterable[Cell],
     out: Path,
@@ -401,12 +406,21 @@ def run_cells(
     cache = cache or out.parent / "data"
     executor = executor or LocalExecutor(workers=workers)
     repair(out)
-    done = finished_keys(out)
+    recorded = {r["key"]: r.get("kwargs") for r in load_records(out)} if out.exists() else {}
+    done = set(recorded)
     todo: list[Cell] = []
     for c in cells:  # each key once, in grid order
         if c.key not in done:
             done.add(c.key)
             todo.append(c)
+    stale = [c.key for c in cells if c.key in recorded and not _same_kwargs(c, recorded[c.key])]
+    if stale:
+        print(
+            f"{len(stale)} finished cell(s) in {out} were made with other constructor arguments "
+            f"than this grid's (e.g. {stale[0]}): their records are kept, not re-run; write "
+            "to another --out to run them with this grid's arguments",
+            file=sys.stderr,
+        )
     code = code_version()
     records: list[dict[str, Any]] = []
     failures: list[str] = []

@@ -6,6 +6,7 @@ and GAIfO (imitation) are included. About a minute on one core.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -74,6 +75,31 @@ def test_run_cells_skips_a_finished_cell(tmp_path) -> None:
     assert len(run_cells([cell], out)) == 1
     assert finished_keys(out) == {cell.key}
     assert run_cells([cell], out) == []
+    assert _lines(out) == 1
+
+
+def test_a_finished_cell_made_with_other_arguments_is_reported_not_rerun(tmp_path, capsys):
+    cell = Cell(
+        algo="bco",
+        env="CartPole-v1",
+        seed=0,
+        n_demos=2,
+        timesteps=500,
+        teacher="scripted",
+        kwargs=(("idm_gradient_steps", 5), ("n_random_steps", 500), ("policy_gradient_steps", 5)),
+        eval_episodes=2,
+    )
+    out = tmp_path / "one.jsonl"
+    assert len(run_cells([cell], out)) == 1
+    capsys.readouterr()
+    assert run_cells([cell], out) == []  # same arguments: silent
+    assert "other constructor arguments" not in capsys.readouterr().err
+    changed = dataclasses.replace(cell, kwargs=(*cell.kwargs, ("sample_labels", True)))
+    assert changed.key == cell.key
+    assert run_cells([changed], out) == []
+    err = capsys.readouterr().err
+    assert f"1 finished cell(s) in {out} were made with other constructor arguments" in err
+    assert cell.key in err
     assert _lines(out) == 1
 
 
@@ -191,8 +217,6 @@ def test_mujoco_profile_is_hopper_and_halfcheetah_at_a_million_steps() -> None:
 
 
 def test_env_kwargs_go_on_top_of_the_algorithm_kwargs_for_their_env_only() -> None:
-    import dataclasses
-
     profile = dataclasses.replace(
         run.PROFILES["smoke"],
         kwargs={"sail": {"n_steps": 500, "policy_kwargs": {"net_arch": [8]}}},
