@@ -1,0 +1,193 @@
+"""How good are M's labels of the teacher's pairs, drawn (``sample_labels=True``) or its mean?
+
+SAIL's inverse model M alone, on one continuous environment: M (the default network and
+optimiser) is fitted on the transitions of ``|A| x 5000`` uniform-random steps with SAIL's
+schedule (``idm_gradient_steps=500`` per iteration), and after some iterations it labels the
+teacher's state pairs (4 trajectories of the scripted teacher) twice: with a draw from its
+Gaussian (``sample_labels=True``) and with its mean (``False``). Each label set is compared
+with the teacher's *true* actions (correlation, slope of labels on true actions, mean absolute
+error in the ``[-1, 1]`` units M works in) and cloned into pi (``LfOPolicy``, 2 x 64,
+``ortho_init=True``, standardised on the teacher's states, MSE, 3000 minibatches of 128, as
+``benchmarks.bc_loss``), whose P is measured on held-out evaluation episodes (``EVAL_SEED``).
+No student data enters M here: it isolates the labels from the rest of the loop.
+
+    python -m benchmarks.idm_labels --env InvertedPendulum --seeds 3
+
+Records go to ``benchmarks/results/idm_labels.jsonl`` (resumable); the summary to
+``benchmarks/results/idm_labels.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.harness import RESULTS_DIR, load_records
+from sail_sb3.common.compat import versions
+
+#: Iterations (of 500 M steps) after which M labels the teacher's pairs.
+CHECKPOINTS = (8, 24, 48)
+LABELS = ("sample", "mean")
+
+
+def measure(env_id: str, seed: int, n_demos: int, episodes: int) -> list[dict]:
+    """One M trained on random data; a record per checkpoint and label kind."""
+    import gymnasium as gym
+    import torch as th
+
+    from sail_sb3.common.actions import make_action_head
+    from sail_sb3.common.compat import resolve_env_id
+    from sail_sb3.common.networks import InverseDynamicsModel
+    from sail_sb3.common.policies import LfOPolicy
+    from sail_sb3.demos import collect_trajectories
+    from sail_sb3.evaluation import RandomPolicy, evaluate_performance
+    from sail_sb3.teachers import load_teacher
+
+    th.set_num_threads(1)
+    env = gym.make(resolve_env_id(env_id))
+    if not isinstance(env.action_space, gym.spaces.Box):
+        raise SystemExit(f"{env_id} has {env.action_space} actions: this measures Box labels")
+    head = make_action_head(env.action_space)
+    teacher = load_teacher(env_id, kind="scripted")
+    trajs = collect_trajectories(teacher, env_id, n_demos, seed=0)
+
+    def stack(ts: list, part: str) -> th.Tensor:
+        if part == "acts":
+            return head.to_internal(np.concatenate([t.acts for t in ts]), "cpu")
+        obs = [t.obs[:-1] if part == "obs" else t.obs[1:] for t in ts]
+        return th.as_tensor(np.concatenate(obs), dtype=th.float32)
+
+    t_obs, t_next, t_acts = stack(trajs, "obs"), stack(trajs, "next"), stack(trajs, "acts")
+    n_random = head.size * 5000
+    random: list = []
+    while sum(len(t.acts) for t in random) < n_random:  # seeded far from the eval seeds
+        k = len(random)
+        random += collect_trajectories(
+            RandomPolicy(env.action_space, seed=seed * 10_000 + k), env_id, 1, seed=100_000 + k
+        )
+    r_obs, r_next, r_acts = (stack(random, p)[:n_random] for p in ("obs", "next", "acts"))
+
+    th.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    idm = InverseDynamicsModel(r_obs.shape[1], head.param_dim)
+    idm.fit_normalizers(r_obs.numpy(), r_next.numpy())
+    optimizer = th.optim.Adam(idm.parameters(), lr=5e-3)  # SAIL's idm_learning_rate
+    records = []
+    for iteration in range(1, max(CHECKPOINTS) + 1):
+        idm.train()
+        for _ in range(500):
+            idx = th.as_tensor(rng.integers(n_random, size=128))
+            loss = -head.log_prob(idm(r_obs[idx], r_next[idx]), r_acts[idx]).mean()
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+        if iteration not in CHECKPOINTS:
+            continue
+        idm.eval()
+        with th.no_grad():
+            params = idm(t_obs, t_next)
+            gen = th.Generator().manual_seed(seed * 1000 + iteration)
+            labels = {"sample": head.clip(head.sample(params, gen)), "mean": head.mode(params)}
+        for kind in LABELS:
+            y, x = labels[kind].numpy().ravel(), t_acts.numpy().ravel()
+            th.manual_seed(seed)
+            pi = LfOPolicy(
+                env.observation_space, env.action_space, net_arch=(64, 64), ortho_init=True
+            )
+            pi.obs_norm.fit(t_obs)
+            gen = th.Generator().manual_seed(seed)
+            start = time.perf_counter()
+            for _ in range(3000):
+                idx = th.randint(len(t_obs), (128,), generator=gen)
+                value = pi.action_head.mean_loss(pi.action_params(t_obs[idx]), labels[kind][idx])
+                pi.optimizer.zero_grad()
+                value.backward()
+                pi.optimizer.step()
+            res = evaluate_performance(pi, env_id, teacher=teacher, n_episodes=episodes)
+            records.append(
+                {
+                    "key": f"{env_id}|{kind}|{n_demos}|{iteration}|{seed}",
+                    "env": env_id,
+                    "labels": kind,
+                    "iteration": iteration,
+                    "seed": seed,
+                    "n_demos": n_demos,
+                    "corr": float(np.corrcoef(y, x)[0, 1]),
+                    "slope": float(np.polyfit(x, y, 1)[0]),
+                    "mae": float(np.abs(y - x).mean()),
+                    "true_action_std": float(x.std()),
+                    "m_std": float(params[:, head.param_dim // 2 :].exp().mean()),
+                    "p": res.performance,
+                    "aer": res.model.mean_return,
+                    "clone_wall_s": round(time.perf_counter() - start, 2),
+                    "versions": versions(),
+                }
+            )
+            print(records[-1]["key"], f"corr={records[-1]['corr']:.3f}", f"P={res.performance:.3f}")
+    return records
+
+
+def _table(records: list[dict]) -> list[str]:
+    lines = [
+        "| env | labels | after iteration | runs | corr with true actions | slope | MAE "
+        "| M's std | true actions' std | P of pi cloned on them (mean, min) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    groups: dict[tuple, list[dict]] = {}
+    for r in records:
+        groups.setdefault((r["env"], r["labels"], r["iteration"]), []).append(r)
+    for (env, kind, it), rs in sorted(groups.items()):
+
+        def m(field: str, rs: list[dict] = rs) -> float:
+            return float(np.mean([r[field] for r in rs]))
+
+        lines.append(
+            f"| {env} | {kind} | {it} | {len(rs)} | {m('corr'):.3f} | {m('slope'):.3f} | "
+            f"{m('mae'):.5f} | {m('m_std'):.5f} | {m('true_action_std'):.5f} | "
+            f"{m('p'):.3f}, {min(r['p'] for r in rs):.3f} |"
+        )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--env", default="InvertedPendulum", help="a continuous env id")
+    parser.add_argument("--seeds", type=int, default=3, help="seeds 0..n-1")
+    parser.add_argument("--demos", type=int, default=4, help="teacher trajectories")
+    parser.add_argument("--episodes", type=int, default=20, help="held-out episodes per P")
+    parser.add_argument("--out", type=Path, default=RESULTS_DIR / "idm_labels.jsonl")
+    args = parser.parse_args(argv)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
+    for seed in range(args.seeds):
+        if f"{args.env}|mean|{args.demos}|{max(CHECKPOINTS)}|{seed}" in done:
+            continue
+        with args.out.open("a") as f:
+            for record in measure(args.env, seed, args.demos, args.episodes):
+                f.write(json.dumps(record) + "\n")
+    command = shlex.join(sys.argv[1:] if argv is None else argv)
+    lines = [
+        *_table(load_records(args.out)),
+        "",
+        f"Written by `python -m benchmarks.idm_labels {command}`: M fitted on uniform-random "
+        "transitions only (500 Adam steps per iteration, SAIL's defaults), labels of the "
+        f"{args.demos} scripted-teacher trajectories' pairs in M's [-1, 1] units, pi cloned on "
+        f"them and evaluated on {args.episodes} held-out episodes; every record is in "
+        f"`{args.out.name}`.",
+        "",
+        f"Versions: {json.dumps(versions())}",
+    ]
+    args.out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
