@@ -261,6 +261,22 @@ CONTINUOUS_LFO: dict[str, Any] = {
     "policy_obs_norm": "teacher+random",
 }
 
+#: SAIL on InvertedPendulum, whose LQR teacher pushes with forces of ~1e-3 of the action range
+#: (below M's own spread): labels are M's mean (a draw from M's Gaussian is mostly its noise:
+#: `python -m benchmarks.idm_labels`), the loop alone (G's loss, the adversarial loss and D's
+#: filter off: with them SAIL ends at P 0.00), pi standardised on the teacher's states and
+#: initialised as SB3 does. P 1.00 on 4 of 5 seeds (0.26 on the fifth; mean 0.85) where the
+#: profile's settings got 0.07 (benchmarks/results/grid-continuous-ip.jsonl). Chosen from the
+#: labels' measurement and one seed, confirmed on the others; not tuned.
+CONTINUOUS_SAIL_INVERTED_PENDULUM: dict[str, Any] = {
+    "policy_kwargs": {"net_arch": [64, 64], "ortho_init": True},
+    "policy_obs_norm": "teacher",
+    "sample_labels": False,
+    "generator_loss": False,
+    "adversarial_loss": False,
+    "discriminator_filter": False,
+}
+
 PROFILES["continuous"] = Profile(
     envs=CONTINUOUS_ENVS,
     algos=ALGOS,
@@ -282,6 +298,7 @@ PROFILES["continuous"] = Profile(
         "gaifo": ZOO_PPO_PENDULUM,
         "gail": ZOO_PPO_PENDULUM,
     },
+    env_kwargs={"sail": {"InvertedPendulum": CONTINUOUS_SAIL_INVERTED_PENDULUM}},
     eval_episodes=100,
     curve_freq=10_000,
     curve_episodes=10,
