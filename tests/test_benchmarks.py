@@ -385,3 +385,10 @@ def test_compare_quality_variants_pairs_seeds_and_scores_improvement(tmp_path) -
     assert cells[8].startswith("0.78 [")
     with pytest.raises(SystemExit):
         compare_quality.main([str(path), str(path), "--variants", "default"])
+
+
+def test_idm_labels_refuses_an_env_without_box_actions() -> None:
+    from benchmarks import idm_labels
+
+    with pytest.raises(SystemExit, match="CartPole-v1 has Discrete"):
+        idm_labels.measure("CartPole-v1", seed=0, n_demos=1, episodes=1)
