@@ -60,8 +60,8 @@ def test_rerun_skips_finished_cells(smoke) -> None:
     assert _lines(smoke) == before
 
 
-def test_run_cells_skips_a_finished_cell(tmp_path) -> None:
-    cell = Cell(
+def _tiny_bco_cell() -> Cell:
+    return Cell(
         algo="bco",
         env="CartPole-v1",
         seed=0,
@@ -71,6 +71,10 @@ def test_run_cells_skips_a_finished_cell(tmp_path) -> None:
         kwargs=(("idm_gradient_steps", 5), ("n_random_steps", 500), ("policy_gradient_steps", 5)),
         eval_episodes=2,
     )
+
+
+def test_run_cells_skips_a_finished_cell(tmp_path) -> None:
+    cell = _tiny_bco_cell()
     out = tmp_path / "one.jsonl"
     assert len(run_cells([cell], out)) == 1
     assert finished_keys(out) == {cell.key}
@@ -79,16 +83,7 @@ def test_run_cells_skips_a_finished_cell(tmp_path) -> None:
 
 
 def test_a_finished_cell_made_with_other_arguments_is_reported_not_rerun(tmp_path, capsys):
-    cell = Cell(
-        algo="bco",
-        env="CartPole-v1",
-        seed=0,
-        n_demos=2,
-        timesteps=500,
-        teacher="scripted",
-        kwargs=(("idm_gradient_steps", 5), ("n_random_steps", 500), ("policy_gradient_steps", 5)),
-        eval_episodes=2,
-    )
+    cell = _tiny_bco_cell()
     out = tmp_path / "one.jsonl"
     assert len(run_cells([cell], out)) == 1
     capsys.readouterr()
