@@ -265,8 +265,8 @@ CONTINUOUS_LFO: dict[str, Any] = {
 #: (below M's own spread): labels are M's mean (a draw from M's Gaussian is mostly its noise:
 #: `python -m benchmarks.idm_labels`), the loop alone (G's loss, the adversarial loss and D's
 #: filter off: with them SAIL ends at P 0.00), pi standardised on the teacher's states and
-#: initialised as SB3 does. P 1.00 on 4 of 5 seeds (0.26 on the fifth; mean 0.85) where the
-#: profile's settings got 0.07 (benchmarks/results/grid-continuous-ip.jsonl). Chosen from the
+#: initialised as SB3 does. P 1.00 on 6 of 10 seeds (0.26-0.66 on the others; mean 0.77) where
+#: the profile's settings got 0.07 (benchmarks/results/grid-continuous-ip.jsonl). Chosen from the
 #: labels' measurement and one seed, confirmed on the others; not tuned.
 CONTINUOUS_SAIL_INVERTED_PENDULUM: dict[str, Any] = {
     "policy_kwargs": {"net_arch": [64, 64], "ortho_init": True},
