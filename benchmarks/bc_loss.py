@@ -26,6 +26,7 @@ import shlex
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,6 +36,25 @@ from sail_sb3.common.compat import versions
 
 ENVS = ("Pendulum-v1", "MountainCarContinuous-v0")
 LOSSES = ("nll", "mse")
+
+
+def fit_policy(pi: Any, obs: Any, targets: Any, *, loss: str, seed: int) -> None:
+    """Behavioural cloning of ``pi`` (an ``LfOPolicy``) on ``targets`` (internal actions):
+    3000 seeded minibatches of 128, Gaussian NLL (``loss="nll"``) or MSE on the mean."""
+    import torch as th
+
+    head = pi.action_head
+    gen = th.Generator().manual_seed(seed)
+    for _ in range(3000):
+        idx = th.randint(len(obs), (128,), generator=gen)
+        params = pi.action_params(obs[idx])
+        if loss == "nll":
+            value = -head.log_prob(params, targets[idx]).mean()
+        else:
+            value = head.mean_loss(params, targets[idx])
+        pi.optimizer.zero_grad()
+        value.backward()
+        pi.optimizer.step()
 
 
 def clone_on_true_actions(
@@ -88,20 +108,9 @@ def clone_on_true_actions(
             episode += 1
         both = np.concatenate([obs.numpy(), *random_obs])[: len(obs) + n_random]
         pi.obs_norm.fit(both)
-    head = pi.action_head
-    acts = head.to_internal(np.concatenate([t.acts for t in trajs]), pi.device)
-    gen = th.Generator().manual_seed(seed)
+    acts = pi.action_head.to_internal(np.concatenate([t.acts for t in trajs]), pi.device)
     start = time.perf_counter()
-    for _ in range(3000):
-        idx = th.randint(len(obs), (128,), generator=gen)
-        params = pi.action_params(obs[idx])
-        if loss == "nll":
-            value = -head.log_prob(params, acts[idx]).mean()
-        else:
-            value = head.mean_loss(params, acts[idx])
-        pi.optimizer.zero_grad()
-        value.backward()
-        pi.optimizer.step()
+    fit_policy(pi, obs, acts, loss=loss, seed=seed)
     wall = time.perf_counter() - start
     res = evaluate_performance(pi, env_id, teacher=teacher, n_episodes=episodes)
     return {

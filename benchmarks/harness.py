@@ -409,11 +409,13 @@ def run_cells(
     recorded = {r["key"]: r.get("kwargs") for r in load_records(out)} if out.exists() else {}
     done = set(recorded)
     todo: list[Cell] = []
-    for c in cells:  # each key once, in grid order
+    stale: list[str] = []
+    for c in cells:  # each key once, in grid order (``cells`` may be a one-pass iterable)
+        if c.key in recorded and not _same_kwargs(c, recorded[c.key]):
+            stale.append(c.key)
         if c.key not in done:
             done.add(c.key)
             todo.append(c)
-    stale = [c.key for c in cells if c.key in recorded and not _same_kwargs(c, recorded[c.key])]
     if stale:
         print(
             f"{len(stale)} finished cell(s) in {out} were made with other constructor arguments "

@@ -7,8 +7,9 @@ teacher's state pairs (4 trajectories of the scripted teacher) twice: with a dra
 Gaussian (``sample_labels=True``) and with its mean (``False``). Each label set is compared
 with the teacher's *true* actions (correlation, slope of labels on true actions, mean absolute
 error in the ``[-1, 1]`` units M works in) and cloned into pi (``LfOPolicy``, 2 x 64,
-``ortho_init=True``, standardised on the teacher's states, MSE, 3000 minibatches of 128, as
-``benchmarks.bc_loss``), whose P is measured on held-out evaluation episodes (``EVAL_SEED``).
+``ortho_init=True``, standardised on the teacher's states, MSE, 3000 minibatches of 128:
+``benchmarks.bc_loss.fit_policy``), whose P is measured on held-out evaluation episodes
+(``EVAL_SEED``).
 No student data enters M here: it isolates the labels from the rest of the loop.
 
     python -m benchmarks.idm_labels --env InvertedPendulum --seeds 3
@@ -28,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.bc_loss import fit_policy
 from benchmarks.harness import RESULTS_DIR, load_records
 from sail_sb3.common.compat import versions
 
@@ -101,14 +103,8 @@ def measure(env_id: str, seed: int, n_demos: int, episodes: int) -> list[dict]:
                 env.observation_space, env.action_space, net_arch=(64, 64), ortho_init=True
             )
             pi.obs_norm.fit(t_obs)
-            gen = th.Generator().manual_seed(seed)
             start = time.perf_counter()
-            for _ in range(3000):
-                idx = th.randint(len(t_obs), (128,), generator=gen)
-                value = pi.action_head.mean_loss(pi.action_params(t_obs[idx]), labels[kind][idx])
-                pi.optimizer.zero_grad()
-                value.backward()
-                pi.optimizer.step()
+            fit_policy(pi, t_obs, labels[kind], loss="mse", seed=seed)
             res = evaluate_performance(pi, env_id, teacher=teacher, n_episodes=episodes)
             records.append(
                 {
