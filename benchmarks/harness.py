@@ -256,8 +256,10 @@ WITH_ACTIONS = ("bc", "gail")
 
 def _make_algo(cell: Cell, demos: Any, prepared: dict[str, Any] | None = None) -> Any:
     import sail_sb3
+    from sail_sb3.common.hyperparams import parse_hyperparams
 
-    kwargs = dict(cell.kwargs)
+    # records hold kwargs in YAML form (a schedule as "lin_5e-4"); constructors get objects
+    kwargs = parse_hyperparams(dict(cell.kwargs))
     if cell.algo == "bc":
         # BC takes policy= itself
         assert prepared is not None

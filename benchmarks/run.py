@@ -524,7 +524,7 @@ def _tuned(cells: list[Cell], path: Path, parser: argparse.ArgumentParser) -> li
     """The cells of the yaml's algorithm (its file name: ``sail.yml``) with its kwargs for
     their env on top, labelled ``tuned``; the profile's budget stays (``n_timesteps`` of the
     file is not used: budgets are the grid's, the same for every variant)."""
-    from sail_sb3.common.hyperparams import load_hyperparams
+    from sail_sb3.common.hyperparams import load_hyperparams, plain_hyperparams
 
     algo = path.stem
     if algo not in ALGOS:
@@ -533,7 +533,7 @@ def _tuned(cells: list[Cell], path: Path, parser: argparse.ArgumentParser) -> li
     for c in cells:
         if c.algo != algo:
             continue
-        tuned = load_hyperparams(path, env=c.env, algo=algo)
+        tuned = plain_hyperparams(load_hyperparams(path, env=c.env, algo=algo))
         tuned.pop("n_timesteps", None)
         kwargs = tuple(sorted({**dict(c.kwargs), **tuned}.items()))
         out.append(dataclasses.replace(c, variant="tuned", kwargs=kwargs))

@@ -98,6 +98,20 @@ def test_a_finished_cell_made_with_other_arguments_is_reported_not_rerun(tmp_pat
     assert _lines(out) == 1
 
 
+def test_a_schedule_in_a_cell_is_recorded_as_yaml_and_built_as_a_schedule(tmp_path) -> None:
+    from benchmarks.harness import _make_algo
+    from sail_sb3.common.zoo import LinearSchedule
+
+    cell = _tiny_bco_cell()
+    cell = dataclasses.replace(cell, kwargs=(*cell.kwargs, ("learning_rate", "lin_1e-3")))
+    model = _make_algo(cell, None)
+    assert isinstance(model.learning_rate, LinearSchedule) and model.learning_rate.start == 1e-3
+    out = tmp_path / "one.jsonl"
+    (record,) = run_cells([cell], out)
+    assert record["kwargs"]["learning_rate"] == "lin_1e-3"
+    assert json.loads(out.read_text())["kwargs"]["learning_rate"] == "lin_1e-3"
+
+
 def test_report_renders_tables_and_plots(smoke, tmp_path) -> None:
     out = tmp_path / "report.md"
     assert report.main(["--results", str(smoke), "--out", str(out)]) == 0
@@ -387,3 +401,14 @@ def test_idm_labels_refuses_an_env_without_box_actions() -> None:
 
     with pytest.raises(SystemExit, match="CartPole-v1 has Discrete"):
         idm_labels.measure("CartPole-v1", seed=0, n_demos=1, episodes=1)
+
+
+def test_a_tuned_schedule_enters_the_cells_in_its_yaml_form(tmp_path, capsys) -> None:
+    hp = tmp_path / "sail.yml"
+    hp.write_text("CartPole-v1:\n  learning_rate: lin_1e-3\n")
+    argv = ["--profile", "paper", "--algos", "sail", "--envs", "CartPole-v1", "--seeds", "1"]
+    assert run.main([*argv, "--demos", "25", "--dry-run", "--hyperparams", str(hp)]) == 0
+    line = capsys.readouterr().out.splitlines()[0]
+    key, kwargs = line.split(" ", 1)
+    assert key.startswith("sail|tuned|CartPole-v1|")
+    assert json.loads(kwargs) == {"learning_rate": "lin_0.001"}  # JSON-able, read back by lin_

@@ -36,7 +36,13 @@ import yaml
 from sail_sb3.common.compat import canonical_env_name, resolve_env_id
 from sail_sb3.common.zoo import LinearSchedule
 
-__all__ = ["RESERVED_KEYS", "load_hyperparams", "save_hyperparams"]
+__all__ = [
+    "RESERVED_KEYS",
+    "load_hyperparams",
+    "parse_hyperparams",
+    "plain_hyperparams",
+    "save_hyperparams",
+]
 
 #: Keys of an entry that are not constructor arguments: rl-zoo3's training budget, policy and
 #: number of parallel envs (``sail-sb3 train`` maps them to ``--timesteps``, ``--policy`` and
@@ -154,7 +160,36 @@ def load_hyperparams(path: str | Path, *, env: str, algo: str | None = None) -> 
             f"{path}: the entry of {key!r} must be a mapping of argument names to values, got "
             f"{type(entry).__name__}: {entry!r}"
         )
+    return parse_hyperparams(entry)
+
+
+def parse_hyperparams(entry: Mapping[str, Any]) -> dict[str, Any]:
+    """Constructor arguments from their YAML form: ``lin_<value>`` becomes a
+    :class:`~sail_sb3.common.zoo.LinearSchedule`, ``"1e-4"`` a float (the inverse of
+    :func:`plain_hyperparams`).
+
+    Args:
+        entry: argument names to values, as a YAML file or a JSON record holds them.
+
+    Returns:
+        A new dict of the values the algorithms' constructors take.
+    """
     return {k: _convert(v) for k, v in entry.items()}
+
+
+def plain_hyperparams(entry: Mapping[str, Any]) -> dict[str, Any]:
+    """Constructor arguments as plain YAML / JSON values (a schedule as ``lin_<value>``).
+
+    Args:
+        entry: argument names to values.
+
+    Returns:
+        A new dict that :func:`parse_hyperparams` turns back into ``entry``.
+
+    Raises:
+        TypeError: for a value with no plain form (e.g. a lambda schedule).
+    """
+    return {str(k): _plain(v) for k, v in entry.items()}
 
 
 def _plain(value: Any) -> Any:

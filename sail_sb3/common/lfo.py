@@ -859,6 +859,8 @@ class LfOAlgorithm(BaseAlgorithm):
             self._open = [([o], [], 0.0) for o in np.asarray(self._last_obs)]
         while keep_going:
             self._iteration += 1
+            # SB3's schedules (learning_rate=LinearSchedule(...), rl-zoo3's lin_<value>) read it
+            self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
             stats = self._fit_idm()  # line 7
             labels = self._label_teacher()  # line 8
             stats.update(self._behavioural_cloning(labels))  # line 9
