@@ -110,7 +110,9 @@ class LfOAlgorithm(BaseAlgorithm):
         demonstrations: the teacher's demonstrations in any form
             :func:`sail_sb3.demos.load_demonstrations` accepts. Teacher actions are never read.
             May be ``None`` for a model that only predicts; required by :meth:`learn`.
-        learning_rate: learning rate of the policy (constant or SB3 schedule).
+        learning_rate: learning rate of the policy (and of SAIL's generator): a constant or
+            an SB3 schedule of the remaining progress (1 to 0 over ``learn``'s
+            ``total_timesteps``), read at each iteration's behavioural cloning.
         idm_learning_rate: learning rate of the inverse dynamics model M.
         n_random_steps: environment steps of the uniform-random phase (Algorithm 1 line 5);
             ``None`` gives the paper's ``|A| x 5000`` (``|A|``: the number of actions of a
@@ -128,6 +130,13 @@ class LfOAlgorithm(BaseAlgorithm):
             deviation is still fitted by likelihood, with the mean held fixed). ``None``: the
             action head's default, ``"nll"`` for ``Discrete`` (the paper's cross-entropy),
             ``"mse"`` for ``Box`` (measured: ``python -m benchmarks.bc_loss``).
+        std_fit: ``bc_loss="mse"`` only: which of pi's weights the log-std's likelihood
+            trains. ``"shared"`` (default): all of them, the layers the mean shares included;
+            ``"output"``: the output layer alone (the log-std computed from pi's detached
+            last hidden layer), so the mean's features see only the squared error. Where the
+            teacher's actions are tiny the likelihood's gradient is the larger by orders of
+            magnitude and, shared, moves the mean (InvertedPendulum: see the continuous
+            guide).
         policy_obs_norm: states pi's input standardisation is fitted on: ``"teacher"`` (the
             teacher's states) or ``"teacher+random"`` (the teacher's and the random phase's:
             needed where the teacher holds the state almost still, e.g. InvertedPendulum's
@@ -187,6 +196,7 @@ class LfOAlgorithm(BaseAlgorithm):
         sample_labels: bool = True,
         stochastic_rollouts: bool = True,
         bc_loss: str | None = None,
+        std_fit: str = "shared",
         policy_obs_norm: str = "teacher",
         idm_buffer_size: int | None = None,
         replay_buffer_size: int | None = None,
@@ -244,6 +254,9 @@ class LfOAlgorithm(BaseAlgorithm):
         if bc_loss not in (None, "nll", "mse"):
             raise ValueError(f"bc_loss must be 'nll', 'mse' or None, got {bc_loss!r}")
         self.bc_loss = bc_loss
+        if std_fit not in ("shared", "output"):
+            raise ValueError(f"std_fit must be 'shared' or 'output', got {std_fit!r}")
+        self.std_fit = std_fit
         if policy_obs_norm not in ("teacher", "teacher+random", "none"):
             raise ValueError(
                 "policy_obs_norm must be 'teacher', 'teacher+random' or 'none', got "
@@ -360,6 +373,11 @@ class LfOAlgorithm(BaseAlgorithm):
             self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs
         ).to(self.device)
         self.bc_loss = self.action_head.check_bc_loss(self.bc_loss)
+        if self.std_fit == "output" and self.bc_loss != "mse":
+            raise ValueError(
+                f"std_fit='output' applies to bc_loss='mse' (the mean fitted by squared error, "
+                f"the log-std by likelihood), got bc_loss={self.bc_loss!r}"
+            )
         # M's own head: an unsquashed distribution over the same space.
         self.idm_head = make_action_head(self.action_space)
         encoder = (
@@ -681,9 +699,12 @@ class LfOAlgorithm(BaseAlgorithm):
             idx = th.as_tensor(
                 self._np_rng.integers(len(obs), size=self.batch_size), device=self.device
             )
-            params = self.policy.action_params(obs[idx])
+            if self.std_fit == "output":
+                params, output_only = self.policy.action_params_and_output_only(obs[idx])
+            else:
+                params = output_only = self.policy.action_params(obs[idx])
             check_finite("pi", self._iteration, policy_output=params.detach().sum())
-            loss = self._bc_loss(params, labels[idx])
+            loss = self._bc_loss(params, labels[idx], spread_params=output_only)
             bc_losses.append(loss.item())
             aux, stats = self._policy_aux_loss(obs[idx], next_obs[idx], params, idx)
             if aux is not None:
@@ -733,12 +754,18 @@ class LfOAlgorithm(BaseAlgorithm):
             avg.mul_(a).add_(p.detach(), alpha=1.0 - a)
             p.copy_(avg)
 
-    def _bc_loss(self, params: th.Tensor, labels: th.Tensor) -> th.Tensor:
-        """pi's BC loss on internal labels: NLL, or (Box) MSE of the mean + NLL of the std."""
+    def _bc_loss(
+        self, params: th.Tensor, labels: th.Tensor, spread_params: th.Tensor | None = None
+    ) -> th.Tensor:
+        """pi's BC loss on internal labels: NLL, or (Box) MSE of the mean + NLL of the std.
+
+        ``spread_params``: where the MSE loss reads the log-std from (``std_fit="output"``:
+        the output layer alone); ``None``: ``params``.
+        """
         head = self.action_head
         if self.bc_loss == "nll":
             return -head.log_prob(params, labels).mean()
-        held = head.hold_mean(params)
+        held = head.hold_mean(params if spread_params is None else spread_params)
         return head.mean_loss(params, labels) - head.log_prob(held, labels).mean()
 
     def _act(self, obs: np.ndarray) -> np.ndarray:

@@ -205,16 +205,27 @@ class LfOPolicy(BasePolicy):
         """Whether the input standardisation is set (always ``True`` for images)."""
         return self.obs_norm is None or bool(self.obs_norm.fitted)
 
-    def action_params(self, obs: th.Tensor) -> th.Tensor:
-        """Parameters of the action distribution for a batch of observations (logits for
-        ``Discrete``; mean and log-std for ``Box``)."""
+    def _last_hidden(self, obs: th.Tensor) -> th.Tensor:
+        """The input of the output layer (``net[-1]``) for a batch of observations."""
         x = preprocess_obs(obs, self.observation_space, normalize_images=self.normalize_images)
         assert isinstance(x, th.Tensor)
         if self.obs_norm is not None:
             x = self.obs_norm(x.reshape(len(x), -1))
             if not isinstance(self.features_extractor, FlattenExtractor):
                 x = x.reshape(len(x), *(self.observation_space.shape or ()))
-        return self.net(self.features_extractor(x))
+        return self.net[:-1](self.features_extractor(x))
+
+    def action_params(self, obs: th.Tensor) -> th.Tensor:
+        """Parameters of the action distribution for a batch of observations (logits for
+        ``Discrete``; mean and log-std for ``Box``)."""
+        return self.net[-1](self._last_hidden(obs))
+
+    def action_params_and_output_only(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """:meth:`action_params`, and the same values computed from the *detached* last hidden
+        layer: a loss on the second reaches the output layer's weights alone, never the
+        features the other outputs share (``std_fit="output"`` fits the log-std this way)."""
+        hidden = self._last_hidden(obs)
+        return self.net[-1](hidden), self.net[-1](hidden.detach())
 
     def get_distribution(self, obs: th.Tensor) -> Distribution:
         """SB3's action distribution pi(.|obs) (internal units, see
