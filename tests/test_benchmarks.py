@@ -403,6 +403,13 @@ def test_idm_labels_refuses_an_env_without_box_actions() -> None:
         idm_labels.measure("CartPole-v1", seed=0, n_demos=1, episodes=1)
 
 
+def test_loop_probe_refuses_an_env_without_box_actions(tmp_path) -> None:
+    from benchmarks import loop_probe
+
+    with pytest.raises(SystemExit, match="CartPole-v1 has Discrete"):
+        loop_probe.main(["--env", "CartPole-v1", "--seeds", "0", "--out", str(tmp_path / "x")])
+
+
 def test_a_tuned_schedule_enters_the_cells_in_its_yaml_form(tmp_path, capsys) -> None:
     hp = tmp_path / "sail.yml"
     hp.write_text("CartPole-v1:\n  learning_rate: lin_1e-3\n")

@@ -159,6 +159,12 @@ class LfOAlgorithm(BaseAlgorithm):
             trained weights. ``0`` (default): no averaging, the paper's loop. It damps the
             iteration-to-iteration swings of pi that M's changing labels cause. A loaded model
             restarts the average from its saved (averaged) weights.
+        policy_reset: re-initialise pi (fresh weights drawn from the seeded generators, a new
+            optimiser; its input standardisation kept) before each iteration's behavioural
+            cloning, so pi is cloned from scratch on the current labels, as DAgger retrains
+            its policy on all its data; give ``policy_gradient_steps`` enough for a fit from
+            scratch. ``False`` (default): pi continues from the previous iteration's weights
+            (the paper's loop). Not with ``policy_averaging``.
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).
@@ -205,6 +211,7 @@ class LfOAlgorithm(BaseAlgorithm):
         idm_input: str = "delta",
         idm_features_dim: int = 128,
         policy_averaging: float = 0.0,
+        policy_reset: bool = False,
         policy_kwargs: dict[str, Any] | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -284,6 +291,12 @@ class LfOAlgorithm(BaseAlgorithm):
         self.policy_averaging = check_probability("policy_averaging", policy_averaging)
         if self.policy_averaging == 1.0:
             raise ValueError("policy_averaging must be below 1 (1 would never update pi)")
+        self.policy_reset = bool(policy_reset)
+        if self.policy_reset and self.policy_averaging > 0.0:
+            raise ValueError(
+                "policy_reset=True and policy_averaging>0 do not combine: an average of "
+                "iterates cloned from different initialisations is not a policy"
+            )
         self._iteration = 0
         self.demonstrations: StateDemonstrations | None = None
         if init_setup_model:
@@ -691,6 +704,11 @@ class LfOAlgorithm(BaseAlgorithm):
         """Algorithm 1, line 9: improve pi (and a subclass's generator) on the labels."""
         obs, next_obs = self._teacher
         self._restore_trained_policy()
+        if self.policy_reset:
+            cuda = [self.device.index or 0] if self.device.type == "cuda" else []
+            with th.random.fork_rng(devices=cuda):  # seeded by the run's own generator
+                th.manual_seed(int(self._np_rng.integers(2**31)))
+                self.policy.reset_parameters()
         self.policy.set_training_mode(True)
         self._update_learning_rate(self._policy_optimizers())
         bc_losses: list[float] = []

@@ -32,6 +32,10 @@ class GatedResidualLinear(nn.Module):
         self.linear = nn.Linear(dim, dim)
         self.gate = nn.Parameter(th.zeros(1))
 
+    def reset_parameters(self) -> None:
+        """The gate back to 0 (``linear`` resets itself)."""
+        nn.init.zeros_(self.gate)
+
     def forward(self, x: th.Tensor) -> th.Tensor:
         return x + self.gate * self.linear(x)
 

@@ -205,6 +205,20 @@ class LfOPolicy(BasePolicy):
         """Whether the input standardisation is set (always ``True`` for images)."""
         return self.obs_norm is None or bool(self.obs_norm.fitted)
 
+    def reset_parameters(self) -> None:
+        """Draw the network's weights afresh, as at construction (from torch's global RNG;
+        ``ortho_init`` honoured), and a new optimiser. The input standardisation is kept."""
+        for module in [*self.features_extractor.modules(), *self.net.modules()]:
+            reset = getattr(module, "reset_parameters", None)
+            if callable(reset):
+                reset()
+        if self.ortho_init:
+            orthogonal_init(self.net)
+        lr = self.optimizer.param_groups[0]["lr"]
+        self.optimizer = self.optimizer_class(  # type: ignore[call-arg]
+            self.parameters(), lr=lr, **self.optimizer_kwargs
+        )
+
     def _last_hidden(self, obs: th.Tensor) -> th.Tensor:
         """The input of the output layer (``net[-1]``) for a batch of observations."""
         x = preprocess_obs(obs, self.observation_space, normalize_images=self.normalize_images)
