@@ -60,6 +60,7 @@ from sail_sb3.common.checkpoints import (
 from sail_sb3.common.images import env_frame_processing, is_video_source, load_for_space
 from sail_sb3.common.networks import InverseDynamicsModel
 from sail_sb3.common.policies import LfOCnnPolicy, LfOPolicy, space_to_dict
+from sail_sb3.common.selection import PolicySelector
 from sail_sb3.common.validation import (
     check_finite,
     check_positive_int,
@@ -165,6 +166,13 @@ class LfOAlgorithm(BaseAlgorithm):
             its policy on all its data; give ``policy_gradient_steps`` enough for a fit from
             scratch. ``False`` (default): pi continues from the previous iteration's weights
             (the paper's loop). Not with ``policy_averaging``.
+        policy_selection: which iterate of pi ``learn`` leaves in the model. ``"last"``
+            (default): the final one (the paper's loop). ``"energy"``: of the iterates that
+            were rolled out in this ``learn`` call, the one whose rollout states are closest to
+            the teacher's states in energy distance (standardised by the teacher's and I^s's
+            states; :mod:`sail_sb3.common.selection`). No reward is read. The last iterate
+            has no rollout of its own and is not a candidate; with no rollouts at all (BCO
+            without ``alpha``) the last iterate stays. Vector observations only.
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).
@@ -212,6 +220,7 @@ class LfOAlgorithm(BaseAlgorithm):
         idm_features_dim: int = 128,
         policy_averaging: float = 0.0,
         policy_reset: bool = False,
+        policy_selection: str = "last",
         policy_kwargs: dict[str, Any] | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -297,6 +306,13 @@ class LfOAlgorithm(BaseAlgorithm):
                 "policy_reset=True and policy_averaging>0 do not combine: an average of "
                 "iterates cloned from different initialisations is not a policy"
             )
+        if policy_selection not in ("last", "energy"):
+            raise ValueError(
+                f"policy_selection must be 'last' or 'energy', got {policy_selection!r}"
+            )
+        self.policy_selection = policy_selection
+        self._selector: PolicySelector | None = None
+        self._rollout_states: list[np.ndarray] = []
         self._iteration = 0
         self.demonstrations: StateDemonstrations | None = None
         if init_setup_model:
@@ -391,6 +407,11 @@ class LfOAlgorithm(BaseAlgorithm):
                 f"std_fit='output' applies to bc_loss='mse' (the mean fitted by squared error, "
                 f"the log-std by likelihood), got bc_loss={self.bc_loss!r}"
             )
+        if self.policy_selection != "last" and self.image_observations:
+            raise ValueError(
+                f"policy_selection={self.policy_selection!r} compares state vectors; it does "
+                "not take image observations (use policy_selection='last')"
+            )
         # M's own head: an unsquashed distribution over the same space.
         self.idm_head = make_action_head(self.action_space)
         encoder = (
@@ -434,6 +455,8 @@ class LfOAlgorithm(BaseAlgorithm):
             "_idm_holdout_data",
             "_policy_trained",
             "_policy_average",
+            "_selector",
+            "_rollout_states",
             "_open",
             "_np_rng",
             "_th_gen",
@@ -804,6 +827,8 @@ class LfOAlgorithm(BaseAlgorithm):
         done_trajs: list[StudentTrajectory] = []
         callback.on_rollout_start()
         for _ in range(n_steps):
+            if self._selector is not None:  # the states pi acts in, for policy_selection
+                self._rollout_states.append(np.array(self._last_obs, copy=True))
             acts = self._act(np.asarray(self._last_obs))
             step_obs, rewards, dones, infos = self.env.step(acts)
             new_obs = np.asarray(step_obs)
@@ -902,6 +927,11 @@ class LfOAlgorithm(BaseAlgorithm):
             keep_going = self._collect_random(callback, n_random)
         if not self._open:
             self._open = [([o], [], 0.0) for o in np.asarray(self._last_obs)]
+        if self.policy_selection == "energy":
+            n_ref = min(len(self.idm_buffer), 10_000)
+            self._selector = PolicySelector(
+                self._teacher[0].cpu().numpy(), self.idm_buffer.obs[:n_ref]
+            )
         while keep_going:
             self._iteration += 1
             # SB3's schedules (learning_rate=LinearSchedule(...), rl-zoo3's lin_<value>) read it
@@ -912,7 +942,12 @@ class LfOAlgorithm(BaseAlgorithm):
             remaining = total_timesteps - self.num_timesteps
             if remaining > 0 and self._wants_rollouts():
                 n_steps = min(self.n_steps, -(-remaining // self.env.num_envs))
+                self._rollout_states = []
                 keep_going, trajectories = self._collect_rollouts(callback, n_steps)  # 10-11
+                if self._selector is not None and self._rollout_states:
+                    stats["selection_score"] = self._selector.offer(
+                        self.policy, self._iteration, np.concatenate(self._rollout_states)
+                    )
                 for traj in trajectories:
                     self.replay_buffer.add(traj)
                 stats.update(self._after_rollouts(trajectories))
@@ -922,8 +957,25 @@ class LfOAlgorithm(BaseAlgorithm):
                 keep_going = False
             if self._iteration % log_interval == 0 or not keep_going:
                 self._log(stats)
+        self._select_policy()
         callback.on_training_end()
         return self
+
+    def _select_policy(self) -> None:
+        """policy_selection: leave the chosen iterate in the model (and say which it was)."""
+        selector, self._selector, self._rollout_states = self._selector, None, []
+        if selector is None or not selector.restore(self.policy):
+            return
+        self.last_train_stats = {
+            **getattr(self, "last_train_stats", {}),
+            "selected_iteration": float(selector.best_iteration or 0),
+            "selected_score": selector.best_score,
+        }
+        if self.verbose >= 1:
+            print(
+                f"policy_selection: iteration {selector.best_iteration} of {self._iteration} "
+                f"(energy distance {selector.best_score:.4f})"
+            )
 
     def _log(self, stats: dict[str, float]) -> None:
         self.last_train_stats = {**getattr(self, "last_train_stats", {}), **stats}
