@@ -469,14 +469,25 @@ def test_inverted_pendulum_without_mujoco_says_what_to_install() -> None:
 # --------------------------------------------------------------------------------------------
 
 
-def test_mujoco_locomotion_recipes_are_the_zoos_normalised_ppo() -> None:
+def test_mujoco_locomotion_recipes_are_normalised_ppo() -> None:
     for name in ("Hopper", "HalfCheetah"):
         config = TEACHER_CONFIGS[name]
         assert config.algo == "PPO" and config.normalize and config.n_envs == 1
         assert config.n_timesteps == 1_000_000
-        kwargs = config.hyperparams["policy_kwargs"]
-        assert kwargs["net_arch"] == dict(pi=[256, 256], vf=[256, 256])
-        assert kwargs["log_std_init"] == -2 and kwargs["ortho_init"] is False
+    # HalfCheetah: rl-zoo3's tuned recipe and policy shape
+    kwargs = TEACHER_CONFIGS["HalfCheetah"].hyperparams["policy_kwargs"]
+    assert kwargs["net_arch"] == dict(pi=[256, 256], vf=[256, 256])
+    assert kwargs["log_std_init"] == -2 and kwargs["ortho_init"] is False
+    # Hopper: the PPO paper's MuJoCo settings, SB3's PPO defaults (no policy_kwargs)
+    assert TEACHER_CONFIGS["Hopper"].hyperparams == dict(
+        n_steps=2048,
+        batch_size=64,
+        n_epochs=10,
+        learning_rate=3e-4,
+        gamma=0.99,
+        gae_lambda=0.95,
+        clip_range=0.2,
+    )
     # the discrete and classic-control recipes act on raw observations
     assert not any(
         TEACHER_CONFIGS[name].normalize for name in PAPER_ENVS if name in TEACHER_CONFIGS

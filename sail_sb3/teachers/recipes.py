@@ -160,23 +160,27 @@ TEACHER_CONFIGS: dict[str, TeacherConfig] = {
         ),
         source="rl-zoo3 hyperparams/sac.yml (MountainCarContinuous-v0)",
     ),
-    # MuJoCo (the ``mujoco`` extra): PPO with ``normalize: true``, one env, 1e6 steps.
+    # MuJoCo (the ``mujoco`` extra): PPO with ``normalize: true``, one env, 1e6 steps;
+    # HalfCheetah with rl-zoo3's tuned values, Hopper with the PPO paper's.
     "Hopper": TeacherConfig(
         algo="PPO",
         n_timesteps=1_000_000,
         n_envs=1,
-        hyperparams=_ppo_mujoco(
-            batch_size=32,
-            gamma=0.999,
-            learning_rate=9.80828e-05,
-            ent_coef=0.00229519,
+        # The PPO paper's MuJoCo settings (Schulman et al. 2017, Table 3), which are SB3's
+        # PPO defaults: 2048 steps per rollout, 10 epochs of minibatches of 64, Adam 3e-4,
+        # gamma 0.99, GAE 0.95, 2 x 64 tanh networks. rl-zoo3's tuned Hopper recipe got
+        # 344, 10 and (gamma 0.99) 710 here; these settings 1,552 (seed 0), still short of
+        # the 2,300 band (benchmarks/teachers/README.md).
+        hyperparams=dict(
+            n_steps=2048,
+            batch_size=64,
+            n_epochs=10,
+            learning_rate=3e-4,
+            gamma=0.99,
+            gae_lambda=0.95,
             clip_range=0.2,
-            n_epochs=5,
-            gae_lambda=0.99,
-            max_grad_norm=0.7,
-            vf_coef=0.835671,
         ),
-        source="rl-zoo3 hyperparams/ppo.yml (Hopper-v4)",
+        source="PPO paper MuJoCo settings = SB3 PPO defaults (Hopper-v4)",
         normalize=True,
     ),
     "HalfCheetah": TeacherConfig(
