@@ -267,7 +267,10 @@ CONTINUOUS_LFO: dict[str, Any] = {
 #: filter off: with them SAIL ends at P 0.00), pi standardised on the teacher's states and
 #: initialised as SB3 does. P 1.00 on 6 of 10 seeds (0.26-0.66 on the others; mean 0.77) where
 #: the profile's settings got 0.07 (benchmarks/results/grid-continuous-ip.jsonl). Chosen from the
-#: labels' measurement and one seed, confirmed on the others; not tuned.
+#: labels' measurement and one seed, confirmed on the others; not tuned. Since commit 1a60e53
+#: also policy_selection="energy" (the iterate whose rollouts are nearest the teacher's
+#: states): 1.00 on 8 of 10 seeds, mean 0.91 (variant ``ortho-mode-loop-select``; mean
+#: difference +0.14 [-0.01, +0.32] over the same seeds).
 CONTINUOUS_SAIL_INVERTED_PENDULUM: dict[str, Any] = {
     "policy_kwargs": {"net_arch": [64, 64], "ortho_init": True},
     "policy_obs_norm": "teacher",
@@ -275,6 +278,7 @@ CONTINUOUS_SAIL_INVERTED_PENDULUM: dict[str, Any] = {
     "generator_loss": False,
     "adversarial_loss": False,
     "discriminator_filter": False,
+    "policy_selection": "energy",
 }
 
 PROFILES["continuous"] = Profile(
