@@ -172,7 +172,10 @@ class LfOAlgorithm(BaseAlgorithm):
             the teacher's states in energy distance (standardised by the teacher's and I^s's
             states; :mod:`sail_sb3.common.selection`). No reward is read. The last iterate
             has no rollout of its own and is not a candidate; with no rollouts at all (BCO
-            without ``alpha``) the last iterate stays. Vector observations only.
+            without ``alpha``) the last iterate stays. Vector observations only. Pooled
+            states do not show how long an episode lasts: where a failing pi's short episodes
+            stay near the teacher's start states it picks badly (LunarLanderContinuous; see
+            the continuous-control guide).
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).
