@@ -1,4 +1,5 @@
-"""``policy_selection="energy"``: keep the iterate whose rollouts look most like the teacher."""
+"""``policy_selection="energy"`` / ``"energy_time"``: keep the iterate whose rollouts look most
+like the teacher."""
 
 from __future__ import annotations
 
@@ -87,20 +88,92 @@ class _RolloutWeights(BaseCallback):
         self.weights.append(_flat(self.model.policy))
 
 
-@pytest.mark.parametrize("algo", [SAIL, IUPE])
-def test_learn_leaves_the_iterate_with_the_lowest_score(box_demos, monkeypatch, algo) -> None:
+def test_time_tells_episodes_that_end_early_where_pooled_states_cannot() -> None:
+    # states drawn afresh at every step from one distribution: the pooled states of short and
+    # full-length episodes look alike, their time steps do not
+    rng = np.random.default_rng(0)
+    length, d = 50, 3
+    teacher = rng.normal(size=(20 * length, d))
+    teacher_t = np.tile(np.arange(length), 20)
+    pooled = PolicySelector(teacher, np.zeros((0, d)))
+    timed = PolicySelector(teacher, np.zeros((0, d)), teacher_times=teacher_t)
+    assert timed.uses_time and not pooled.uses_time
+    full, full_t = rng.normal(size=(10 * length, d)), np.tile(np.arange(length), 10)
+    short, short_t = rng.normal(size=(50 * 10, d)), np.tile(np.arange(10), 50)  # crashes at t=10
+    assert abs(pooled.score(short) - pooled.score(full)) < 0.02
+    assert timed.score(full, full_t) < 0.05 < 0.2 < timed.score(short, short_t)
+    # weight 1: time counts as one state dimension, less than sqrt(d)'s default
+    light = PolicySelector(teacher, np.zeros((0, d)), teacher_times=teacher_t, time_weight=1.0)
+    assert pooled.score(short) < light.score(short, short_t) < timed.score(short, short_t)
+
+
+@pytest.mark.parametrize(
+    "times, weight, match",
+    [
+        (np.arange(9), None, "one non-negative time step per teacher state"),
+        (-np.ones(10), None, "one non-negative time step per teacher state"),
+        (np.arange(10), 0.0, "time_weight must be positive"),
+    ],
+)
+def test_bad_teacher_times_are_refused(times, weight, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        PolicySelector(np.zeros((10, 2)), np.zeros((0, 2)), teacher_times=times, time_weight=weight)
+
+
+def test_a_timed_selector_needs_the_times_of_what_it_scores() -> None:
+    selector = PolicySelector(np.zeros((10, 2)), np.zeros((0, 2)), teacher_times=np.arange(10))
+    with pytest.raises(ValueError, match="need one time step per state"):
+        selector.score(np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="need one time step per state"):
+        selector.score(np.zeros((4, 2)), np.arange(3))
+
+
+class _RolloutTimes(BaseCallback):
+    def __init__(self) -> None:
+        super().__init__()
+        self.times: list[np.ndarray] = []
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        self.times.append(np.concatenate(self.model._rollout_times))
+
+
+def test_rollout_time_steps_count_along_each_episode(box_demos) -> None:
+    model = SAIL(
+        "MlpPolicy", BoxWalkEnv(), box_demos, seed=0, policy_selection="energy_time", **FAST
+    )
+    seen = _RolloutTimes()
+    model.learn(1000, callback=seen)
+    times = np.concatenate(seen.times)
+    steps = np.diff(times)
+    # one env: each step is t + 1, or a new episode at 0 after the 20th step (t = 19)
+    assert set(np.unique(steps[steps != 1])) <= {-19}
+    assert times.max() == BoxWalkEnv().max_steps - 1 and (times == 0).sum() >= 5
+    teacher_t = model._teacher_times()
+    assert len(teacher_t) == len(model._teacher[0]) and teacher_t.max() == 19
+
+
+@pytest.mark.parametrize(
+    "algo, selection", [(SAIL, "energy"), (IUPE, "energy"), (SAIL, "energy_time")]
+)
+def test_learn_leaves_the_iterate_with_the_lowest_score(
+    box_demos, monkeypatch, algo, selection
+) -> None:
     scores: list[tuple[int, float]] = []
     offer = PolicySelector.offer
 
-    def recording(self, policy, iteration, states):
-        value = offer(self, policy, iteration, states)
+    def recording(self, policy, iteration, states, times=None):
+        assert self.uses_time == (selection == "energy_time")
+        value = offer(self, policy, iteration, states, times)
         scores.append((iteration, value))
         return value
 
     monkeypatch.setattr(PolicySelector, "offer", recording)
     extra = {"goal_fn": lambda traj: True} if algo is IUPE else {}
     model = algo(
-        "MlpPolicy", BoxWalkEnv(), box_demos, seed=0, policy_selection="energy", **FAST, **extra
+        "MlpPolicy", BoxWalkEnv(), box_demos, seed=0, policy_selection=selection, **FAST, **extra
     )
     seen = _RolloutWeights()
     model.learn(1000, callback=seen)
@@ -151,7 +224,7 @@ def test_policy_selection_is_saved(box_demos, tmp_path) -> None:
 
 
 def test_bad_policy_selection_is_refused(box_demos) -> None:
-    with pytest.raises(ValueError, match="policy_selection must be 'last' or 'energy'"):
+    with pytest.raises(ValueError, match="policy_selection must be one of"):
         SAIL("MlpPolicy", BoxWalkEnv(), box_demos, policy_selection="best")
 
 

@@ -60,7 +60,7 @@ from sail_sb3.common.checkpoints import (
 from sail_sb3.common.images import env_frame_processing, is_video_source, load_for_space
 from sail_sb3.common.networks import InverseDynamicsModel
 from sail_sb3.common.policies import LfOCnnPolicy, LfOPolicy, space_to_dict
-from sail_sb3.common.selection import PolicySelector
+from sail_sb3.common.selection import POLICY_SELECTIONS, PolicySelector
 from sail_sb3.common.validation import (
     check_finite,
     check_positive_int,
@@ -175,7 +175,9 @@ class LfOAlgorithm(BaseAlgorithm):
             without ``alpha``) the last iterate stays. Vector observations only. Pooled
             states do not show how long an episode lasts: where a failing pi's short episodes
             stay near the teacher's start states it picks badly (LunarLanderContinuous; see
-            the continuous-control guide).
+            the continuous-control guide). ``"energy_time"``: the same on ``(state, t)``,
+            each state with its time step in its episode, so episodes that end too early or
+            run on too long score worse.
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).
@@ -309,13 +311,15 @@ class LfOAlgorithm(BaseAlgorithm):
                 "policy_reset=True and policy_averaging>0 do not combine: an average of "
                 "iterates cloned from different initialisations is not a policy"
             )
-        if policy_selection not in ("last", "energy"):
+        if policy_selection not in POLICY_SELECTIONS:
             raise ValueError(
-                f"policy_selection must be 'last' or 'energy', got {policy_selection!r}"
+                f"policy_selection must be one of {POLICY_SELECTIONS}, got {policy_selection!r}"
             )
         self.policy_selection = policy_selection
         self._selector: PolicySelector | None = None
         self._rollout_states: list[np.ndarray] = []
+        self._rollout_times: list[np.ndarray] = []
+        self._episode_steps: np.ndarray | None = None  # per env: steps since its last reset
         self._iteration = 0
         self.demonstrations: StateDemonstrations | None = None
         if init_setup_model:
@@ -460,6 +464,8 @@ class LfOAlgorithm(BaseAlgorithm):
             "_policy_average",
             "_selector",
             "_rollout_states",
+            "_rollout_times",
+            "_episode_steps",
             "_open",
             "_np_rng",
             "_th_gen",
@@ -581,6 +587,7 @@ class LfOAlgorithm(BaseAlgorithm):
             self.observation_space = env.observation_space  # type: ignore[assignment]
         super().set_env(env, force_reset=force_reset)
         self._open = []
+        self._episode_steps = None
 
     # ----------------------------------------------------------- algorithm hooks
     def _policy_aux_loss(
@@ -644,6 +651,7 @@ class LfOAlgorithm(BaseAlgorithm):
             acts = self.action_head.sample_uniform(self._np_rng, n_envs)
             new_obs, _, dones, infos = self.env.step(acts)
             self.num_timesteps += n_envs
+            self._count_episode_steps(dones)
             next_obs = self._true_next_obs(np.asarray(new_obs), dones, infos)
             collected.append((np.asarray(self._last_obs), acts, next_obs))
             self._last_obs = np.asarray(new_obs)
@@ -832,10 +840,13 @@ class LfOAlgorithm(BaseAlgorithm):
         for _ in range(n_steps):
             if self._selector is not None:  # the states pi acts in, for policy_selection
                 self._rollout_states.append(np.array(self._last_obs, copy=True))
+                assert self._episode_steps is not None  # each state's time step in its episode
+                self._rollout_times.append(self._episode_steps.copy())
             acts = self._act(np.asarray(self._last_obs))
             step_obs, rewards, dones, infos = self.env.step(acts)
             new_obs = np.asarray(step_obs)
             self.num_timesteps += self.env.num_envs
+            self._count_episode_steps(dones)
             self._update_info_buffer(infos, dones)
             next_obs = self._true_next_obs(new_obs, dones, infos)
             for i in range(self.env.num_envs):
@@ -862,6 +873,12 @@ class LfOAlgorithm(BaseAlgorithm):
                 return False, done_trajs
         callback.on_rollout_end()
         return True, done_trajs
+
+    def _count_episode_steps(self, dones: np.ndarray) -> None:
+        """Advance each env's step count in its episode (0 again where one ended)."""
+        assert self._episode_steps is not None
+        self._episode_steps += 1
+        self._episode_steps[np.asarray(dones, dtype=bool)] = 0
 
     def _stack_actions(self, actions: list[np.ndarray]) -> np.ndarray:
         shape, dtype = self.action_head.storage
@@ -916,8 +933,10 @@ class LfOAlgorithm(BaseAlgorithm):
         )
         if reset_num_timesteps or not self._open:
             self._open = []
-        callback.on_training_start(locals(), globals())
         assert self.env is not None
+        if reset_num_timesteps or self._episode_steps is None:  # SB3 has just reset the env
+            self._episode_steps = np.zeros(self.env.num_envs, dtype=np.int64)
+        callback.on_training_start(locals(), globals())
         keep_going = True
         if len(self.idm_buffer) == 0:
             n_random = self._n_random()
@@ -930,10 +949,14 @@ class LfOAlgorithm(BaseAlgorithm):
             keep_going = self._collect_random(callback, n_random)
         if not self._open:
             self._open = [([o], [], 0.0) for o in np.asarray(self._last_obs)]
-        if self.policy_selection == "energy":
+        if self.policy_selection != "last":
             n_ref = min(len(self.idm_buffer), 10_000)
             self._selector = PolicySelector(
-                self._teacher[0].cpu().numpy(), self.idm_buffer.obs[:n_ref]
+                self._teacher[0].cpu().numpy(),
+                self.idm_buffer.obs[:n_ref],
+                teacher_times=self._teacher_times()
+                if self.policy_selection == "energy_time"
+                else None,
             )
         while keep_going:
             self._iteration += 1
@@ -945,11 +968,14 @@ class LfOAlgorithm(BaseAlgorithm):
             remaining = total_timesteps - self.num_timesteps
             if remaining > 0 and self._wants_rollouts():
                 n_steps = min(self.n_steps, -(-remaining // self.env.num_envs))
-                self._rollout_states = []
+                self._rollout_states, self._rollout_times = [], []
                 keep_going, trajectories = self._collect_rollouts(callback, n_steps)  # 10-11
                 if self._selector is not None and self._rollout_states:
                     stats["selection_score"] = self._selector.offer(
-                        self.policy, self._iteration, np.concatenate(self._rollout_states)
+                        self.policy,
+                        self._iteration,
+                        np.concatenate(self._rollout_states),
+                        np.concatenate(self._rollout_times),
                     )
                 for traj in trajectories:
                     self.replay_buffer.add(traj)
@@ -964,9 +990,15 @@ class LfOAlgorithm(BaseAlgorithm):
         callback.on_training_end()
         return self
 
+    def _teacher_times(self) -> np.ndarray:
+        """Each teacher state's time step in its trajectory, row for row with its pairs."""
+        assert self.demonstrations is not None
+        return np.concatenate([np.arange(len(o) - 1) for o in self.demonstrations.observations])
+
     def _select_policy(self) -> None:
         """policy_selection: leave the chosen iterate in the model (and say which it was)."""
-        selector, self._selector, self._rollout_states = self._selector, None, []
+        selector, self._selector = self._selector, None
+        self._rollout_states, self._rollout_times = [], []
         if selector is None or not selector.restore(self.policy):
             return
         self.last_train_stats = {

@@ -1,0 +1,250 @@
+"""Which criterion picks a good iterate? ``policy_selection``'s scores against every iterate's P.
+
+SAIL (the ``continuous`` profile's arguments for the env, plus ``--set``) trains once per seed.
+At the end of every rollout phase the probe keeps the iterate that made it (pi's weights), the
+states it visited and each state's time step in its episode. After training it measures every
+iterate's P on ``--episodes`` held-out episodes (``CURVE_SEED``, deterministic) and scores the
+same rollouts with each criterion of :mod:`sail_sb3.common.selection`:
+
+* ``energy``: energy distance of the pooled states to the teacher's (``policy_selection=
+  "energy"``);
+* ``energy_time``: the same on ``(state, t)`` with time weighted ``sqrt(d)`` (the default of
+  ``policy_selection="energy_time"``);
+* ``energy_time_w1``: time weighted 1 (as one more state dimension).
+
+One training run thus shows what every criterion would have left in the model, next to the
+last iterate (``policy_selection="last"``) and the best iterate P could pick (an oracle no
+learner has). The iterates the criteria pick and the last one are then evaluated on 100
+episodes at ``EVAL_SEED`` (the held-out seeds of every benchmark record).
+
+    python -m benchmarks.selection_probe --env InvertedPendulum --seeds 3,9
+
+Records (one per run, with the per-iteration rows) go to
+``benchmarks/results/selection_probe.jsonl`` (resumable by ``env|variant|seed``); the summary
+to ``selection_probe.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks.harness import CURVE_SEED, RESULTS_DIR, load_records, prepare
+from sail_sb3.common.compat import versions
+
+#: The criteria scored: name -> PolicySelector keyword arguments (``None``: states alone).
+CRITERIA: dict[str, dict[str, Any] | None] = {
+    "energy": None,
+    "energy_time": {},
+    "energy_time_w1": {"time_weight": 1.0},
+}
+
+
+def _spearman(a: np.ndarray, b: np.ndarray) -> float:
+    ra, rb = np.argsort(np.argsort(a)), np.argsort(np.argsort(b))
+    if ra.std() == 0 or rb.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def probe(
+    env_id: str,
+    seed: int,
+    variant: str,
+    extra: dict[str, Any],
+    *,
+    timesteps: int,
+    episodes: int,
+    teacher: str,
+    cache: Path,
+) -> dict[str, Any]:
+    """One SAIL run, every rolled-out iterate scored and measured; returns the run's record."""
+    import torch as th
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from benchmarks.run import PROFILES
+    from sail_sb3 import SAIL
+    from sail_sb3.common.compat import resolve_env_id
+    from sail_sb3.common.hyperparams import parse_hyperparams
+    from sail_sb3.common.selection import PolicySelector
+    from sail_sb3.demos import load_demonstrations
+    from sail_sb3.evaluation import evaluate, performance
+
+    th.set_num_threads(1)
+    kwargs = parse_hyperparams({**PROFILES["continuous"].kwargs_for("sail", env_id), **extra})
+    kwargs.pop("policy", None)
+    kwargs["policy_selection"] = "energy"  # records the rollout states; scored below
+    prep = prepare(env_id, 4, teacher, 100, cache)
+    rand, teach = prep["random"], prep["teacher"]
+    snapshots: list[dict[str, Any]] = []
+    selectors: dict[str, PolicySelector] = {}
+
+    class Snapshots(BaseCallback):
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_rollout_end(self) -> None:
+            model = self.model
+            if not selectors:  # as the loop builds its own: teacher + the random phase
+                teacher_obs = model._teacher[0].cpu().numpy()
+                ref = model.idm_buffer.obs[: min(len(model.idm_buffer), 10_000)]
+                for name, opts in CRITERIA.items():
+                    times = None if opts is None else model._teacher_times()
+                    selectors[name] = PolicySelector(
+                        teacher_obs, ref, teacher_times=times, **(opts or {})
+                    )
+            states = np.concatenate(model._rollout_states)
+            times = np.concatenate(model._rollout_times).ravel()
+            snapshots.append(
+                {
+                    "iteration": model._iteration,
+                    "timesteps": model.num_timesteps,
+                    "weights": copy.deepcopy(model.policy.state_dict()),
+                    "scores": {n: s.score(states, times) for n, s in selectors.items()},
+                    "mean_t": float(times.mean()),
+                }
+            )
+
+    class Probed(SAIL):
+        def _select_policy(self) -> None:
+            self.final_weights = copy.deepcopy(self.policy.state_dict())
+            super()._select_policy()
+
+    demos = load_demonstrations(prep["demos"])
+    model = Probed("MlpPolicy", resolve_env_id(env_id), demonstrations=demos, seed=seed, **kwargs)
+    model.learn(timesteps, callback=Snapshots())
+
+    def p_of(weights: dict[str, Any], n: int, first_seed: int) -> float:
+        model.policy.load_state_dict(weights)
+        res = evaluate(model, env_id, n_episodes=n, seed=first_seed)
+        return performance(res.mean_return, rand, teach)
+
+    rows = []
+    for snap in snapshots:
+        row = {k: snap[k] for k in ("iteration", "timesteps", "scores", "mean_t")}
+        row["p"] = p_of(snap["weights"], episodes, CURVE_SEED)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    p_curve = np.array([r["p"] for r in rows])
+    picks: dict[str, Any] = {}
+    for name in CRITERIA:
+        scores = np.array([r["scores"][name] for r in rows])
+        best = int(np.argmin(scores))  # a tie keeps the earlier iterate, as the selector does
+        picks[name] = {
+            "iteration": rows[best]["iteration"],
+            "p_curve": float(p_curve[best]),
+            "p": p_of(snapshots[best]["weights"], 100, _eval_seed()),
+            "spearman": _spearman(-scores, p_curve),
+        }
+    return {
+        "key": f"{env_id}|{variant}|{seed}",
+        "env": env_id,
+        "variant": variant,
+        "seed": seed,
+        "kwargs": dict(extra),
+        "timesteps": timesteps,
+        "episodes": episodes,
+        "iterations": model._iteration,
+        "last_p": p_of(model.final_weights, 100, _eval_seed()),
+        "oracle_p_curve": float(p_curve.max()),
+        "picks": picks,
+        "rows": rows,
+        "versions": versions(),
+    }
+
+
+def _eval_seed() -> int:
+    from sail_sb3.evaluation import EVAL_SEED
+
+    return EVAL_SEED
+
+
+def _table(records: list[dict[str, Any]]) -> list[str]:
+    names = list(CRITERIA)
+    head = " | ".join(f"{n}: iteration, P, rank corr." for n in names)
+    lines = [
+        f"| env | variant | seed | iterates | last P | best iterate's P (curve) | {head} |",
+        "|---|---|---|---|---|---|" + "---|" * len(names),
+    ]
+    for r in sorted(records, key=lambda r: (r["env"], r["variant"], r["seed"])):
+        cells = " | ".join(
+            f"{r['picks'][n]['iteration']}, **{r['picks'][n]['p']:.3f}**, "
+            f"{r['picks'][n]['spearman']:.2f}"
+            for n in names
+        )
+        lines.append(
+            f"| {r['env']} | {r['variant']} | {r['seed']} | {len(r['rows'])} "
+            f"| {r['last_p']:.3f} | {r['oracle_p_curve']:.3f} | {cells} |"
+        )
+    for env in sorted({r["env"] for r in records}):
+        for variant in sorted({r["variant"] for r in records if r["env"] == env}):
+            group = [r for r in records if r["env"] == env and r["variant"] == variant]
+            means = ", ".join(
+                f"{n} {np.mean([r['picks'][n]['p'] for r in group]):.3f}" for n in names
+            )
+            lines.append(
+                f"\nMean P over {len(group)} seeds, {env} / {variant}: last "
+                f"{np.mean([r['last_p'] for r in group]):.3f}, {means}."
+            )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--env", default="InvertedPendulum", help="a continuous env id")
+    parser.add_argument("--seeds", default="3,9", help="comma-separated seeds")
+    parser.add_argument("--variant", default="profile", help="label of --set's arguments")
+    parser.add_argument("--set", default="{}", help="JSON constructor arguments on top")
+    parser.add_argument("--teacher", default="scripted", help="teacher kind of the demos")
+    parser.add_argument("--timesteps", type=int, default=100_000)
+    parser.add_argument("--episodes", type=int, default=10, help="held-out episodes per iterate")
+    parser.add_argument("--out", type=Path, default=RESULTS_DIR / "selection_probe.jsonl")
+    args = parser.parse_args(argv)
+    extra = json.loads(args.set)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
+    for seed in (int(s) for s in args.seeds.split(",")):
+        if f"{args.env}|{args.variant}|{seed}" in done:
+            continue
+        record = probe(
+            args.env,
+            seed,
+            args.variant,
+            extra,
+            timesteps=args.timesteps,
+            episodes=args.episodes,
+            teacher=args.teacher,
+            cache=RESULTS_DIR / "data",
+        )
+        with args.out.open("a") as f:
+            f.write(json.dumps(record) + "\n")
+    command = shlex.join(sys.argv[1:] if argv is None else argv)
+    lines = [
+        *_table(load_records(args.out)),
+        "",
+        "Written by `python -m benchmarks.selection_probe` (last: "
+        f"`{command}`): SAIL with the `continuous` profile's arguments for the env plus the "
+        f"variant's, 4 teacher trajectories, {args.timesteps:,} env steps; every rolled-out "
+        "iterate's P on "
+        f"{args.episodes} held-out episodes (`CURVE_SEED`), the iterate each criterion "
+        "scores lowest and the last iterate evaluated on 100 held-out episodes (`EVAL_SEED`, "
+        "bold for the criteria); rank corr.: Spearman's correlation of minus the score with "
+        f"the iterates' P. Every record and per-iteration row is in `{args.out.name}`.",
+        "",
+        f"Versions: {json.dumps(versions())}",
+    ]
+    args.out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
