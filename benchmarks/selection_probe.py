@@ -8,8 +8,8 @@ same rollouts with each criterion of :mod:`sail_sb3.common.selection`:
 
 * ``energy``: energy distance of the pooled states to the teacher's (``policy_selection=
   "energy"``);
-* ``energy_time``: the same on ``(state, t)`` with time weighted ``sqrt(d)`` (the default of
-  ``policy_selection="energy_time"``);
+* ``energy_time``: the same on ``(state, t)`` with time weighted ``sqrt(d)``, states after the
+  teacher's longest trajectory left out (``policy_selection="energy_time"``);
 * ``energy_time_w1``: time weighted 1 (as one more state dimension).
 
 One training run thus shows what every criterion would have left in the model, next to the

@@ -107,6 +107,19 @@ def test_time_tells_episodes_that_end_early_where_pooled_states_cannot() -> None
     assert pooled.score(short) < light.score(short, short_t) < timed.score(short, short_t)
 
 
+def test_states_after_the_teachers_horizon_are_left_out() -> None:
+    rng = np.random.default_rng(1)
+    teacher, teacher_t = rng.normal(size=(400, 2)), np.tile(np.arange(40), 10)
+    selector = PolicySelector(teacher, np.zeros((0, 2)), teacher_times=teacher_t)
+    states, times = rng.normal(size=(200, 2)), np.tile(np.arange(40), 5)
+    # the same pi, then resting far away until a time limit of 100 (LunarLander's sampled
+    # actions keep the lander awake on the pad after the teacher's episodes ended)
+    rest, rest_t = np.full((60 * 5, 2), 9.0), np.tile(np.arange(40, 100), 5)
+    with_rest = selector.score(np.concatenate([states, rest]), np.concatenate([times, rest_t]))
+    assert with_rest == selector.score(states, times)
+    assert selector.score(rest, rest_t) == float("inf")
+
+
 @pytest.mark.parametrize(
     "times, weight, match",
     [

@@ -176,8 +176,8 @@ class LfOAlgorithm(BaseAlgorithm):
             states do not show how long an episode lasts: where a failing pi's short episodes
             stay near the teacher's start states it picks badly (LunarLanderContinuous; see
             the continuous-control guide). ``"energy_time"``: the same on ``(state, t)``,
-            each state with its time step in its episode, so episodes that end too early or
-            run on too long score worse.
+            each state with its time step in its episode, so episodes that end too early
+            score worse; states after the teacher's longest trajectory are left out.
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).

@@ -12,7 +12,9 @@ Pooled states do not show how long an episode lasted: a pi that crashes early vi
 states near the start, which every teacher trajectory also visits. ``"energy_time"`` compares
 instead samples of ``(state, t)``, each state with its time step in its episode (the
 time-indexed state occupancy a finite-horizon imitator should match), so an episode that ends
-early, or runs on past where the teacher's ended, leaves a mismatch in ``t``.
+early leaves a mismatch in ``t``. States after the teacher's longest trajectory are left out:
+the demonstrations say nothing of them (a LunarLander pi whose sampled actions keep it awake on
+the pad runs on to the time limit after the teacher's episodes have ended, at rest).
 
 The energy distance of samples ``X`` and ``Y`` is ``2 E|X - Y| - E|X - X'| - E|Y - Y'|``
 (Euclidean norms, independent copies): zero for identical distributions, positive otherwise,
@@ -105,6 +107,7 @@ class PolicySelector:
         self._mean = pooled.mean(0)
         self._scale = np.maximum(pooled.std(0), 1e-8)
         self._time: tuple[float, float, float] | None = None
+        self._horizon = np.inf
         if teacher_times is not None:
             times = np.asarray(teacher_times, dtype=np.float64)
             if times.shape != (len(teacher),) or (times < 0).any():
@@ -116,6 +119,7 @@ class PolicySelector:
             if not weight > 0:
                 raise ValueError(f"time_weight must be positive, got {time_weight!r}")
             self._time = (float(times.mean()), max(float(times.std()), 1.0), weight)
+            self._horizon = float(times.max())
         self._teacher = _thin(self._features(teacher, teacher_times))
         self.best_score = float("inf")
         self.best_iteration: int | None = None
@@ -142,8 +146,17 @@ class PolicySelector:
 
     def score(self, states: np.ndarray, times: np.ndarray | None = None) -> float:
         """Energy distance of ``states`` (shape ``(n, d)``; with ``times``, shape ``(n,)``, when
-        the selector uses time) to the teacher's, standardised."""
-        return energy_distance(self._features(states, times), self._teacher)
+        the selector uses time) to the teacher's, standardised.
+
+        With time, states after the teacher's longest trajectory are left out; ``inf`` if none
+        is left.
+        """
+        x = self._features(states, times)
+        if self._time is not None:
+            x = x[np.asarray(times) <= self._horizon]
+            if len(x) == 0:
+                return float("inf")
+        return energy_distance(x, self._teacher)
 
     def offer(
         self,
