@@ -64,6 +64,8 @@ def probe(
     episodes: int,
     teacher: str,
     cache: Path,
+    final_episodes: int = 100,
+    ref_episodes: int = 100,
 ) -> dict[str, Any]:
     """One SAIL run, every rolled-out iterate scored and measured; returns the run's record."""
     import torch as th
@@ -81,7 +83,7 @@ def probe(
     kwargs = parse_hyperparams({**PROFILES["continuous"].kwargs_for("sail", env_id), **extra})
     kwargs.pop("policy", None)
     kwargs["policy_selection"] = "energy"  # records the rollout states; scored below
-    prep = prepare(env_id, 4, teacher, 100, cache)
+    prep = prepare(env_id, 4, teacher, ref_episodes, cache)
     rand, teach = prep["random"], prep["teacher"]
     snapshots: list[dict[str, Any]] = []
     selectors: dict[str, PolicySelector] = {}
@@ -140,7 +142,7 @@ def probe(
         picks[name] = {
             "iteration": rows[best]["iteration"],
             "p_curve": float(p_curve[best]),
-            "p": p_of(snapshots[best]["weights"], 100, _eval_seed()),
+            "p": p_of(snapshots[best]["weights"], final_episodes, _eval_seed()),
             "spearman": _spearman(-scores, p_curve),
         }
     return {
@@ -152,7 +154,8 @@ def probe(
         "timesteps": timesteps,
         "episodes": episodes,
         "iterations": model._iteration,
-        "last_p": p_of(model.final_weights, 100, _eval_seed()),
+        "final_episodes": final_episodes,
+        "last_p": p_of(model.final_weights, final_episodes, _eval_seed()),
         "oracle_p_curve": float(p_curve.max()),
         "picks": picks,
         "rows": rows,
@@ -183,16 +186,46 @@ def _table(records: list[dict[str, Any]]) -> list[str]:
             f"| {r['env']} | {r['variant']} | {r['seed']} | {len(r['rows'])} "
             f"| {r['last_p']:.3f} | {r['oracle_p_curve']:.3f} | {cells} |"
         )
+    lines += ["", *_comparisons(records)]
+    return lines
+
+
+def _comparisons(records: list[dict[str, Any]]) -> list[str]:
+    """Each criterion's P against the last iterate's and pooled energy's, over the seeds."""
+    from benchmarks import stats
+    from benchmarks.compare_quality import _mean_ci
+
+    rng = np.random.default_rng(0)
+    lines = [
+        "| env | variant | seeds | P: last | criterion | P: criterion | criterion - baseline "
+        "(mean [95% CI]) | P(criterion > baseline) [95% CI] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for env in sorted({r["env"] for r in records}):
         for variant in sorted({r["variant"] for r in records if r["env"] == env}):
-            group = [r for r in records if r["env"] == env and r["variant"] == variant]
-            means = ", ".join(
-                f"{n} {np.mean([r['picks'][n]['p'] for r in group]):.3f}" for n in names
+            group = sorted(
+                (r for r in records if r["env"] == env and r["variant"] == variant),
+                key=lambda r: r["seed"],
             )
-            lines.append(
-                f"\nMean P over {len(group)} seeds, {env} / {variant}: last "
-                f"{np.mean([r['last_p'] for r in group]):.3f}, {means}."
-            )
+            last = np.array([r["last_p"] for r in group])
+            for name in CRITERIA:
+                picked = np.array([r["picks"][name]["p"] for r in group])
+                baselines = [("last", last)]
+                if name != "energy":
+                    baselines.append(
+                        ("energy", np.array([r["picks"]["energy"]["p"] for r in group]))
+                    )
+                for label, base in baselines:
+                    diff = picked - base
+                    lo, hi = _mean_ci(diff, rng, 10_000)
+                    imp = stats.improvement(picked, base)
+                    lines.append(
+                        f"| {env} | {variant} | {len(group)} "
+                        f"| {last.mean():.3f} ± {last.std():.3f} "
+                        f"| {name} (vs {label}) | {picked.mean():.3f} ± {picked.std():.3f} "
+                        f"| {diff.mean():+.3f} [{lo:+.3f}, {hi:+.3f}] "
+                        f"| {imp.p:.2f} [{imp.ci[0]:.2f}, {imp.ci[1]:.2f}] |"
+                    )
     return lines
 
 
@@ -207,6 +240,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--teacher", default="scripted", help="teacher kind of the demos")
     parser.add_argument("--timesteps", type=int, default=100_000)
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes per iterate")
+    parser.add_argument(
+        "--final-episodes", type=int, default=100, help="held-out episodes of the picks"
+    )
+    parser.add_argument(
+        "--ref-episodes", type=int, default=100, help="episodes of the random/teacher returns"
+    )
+    parser.add_argument("--cache", type=Path, default=RESULTS_DIR / "data")
     parser.add_argument("--out", type=Path, default=RESULTS_DIR / "selection_probe.jsonl")
     args = parser.parse_args(argv)
     extra = json.loads(args.set)
@@ -223,7 +263,9 @@ def main(argv: list[str] | None = None) -> None:
             timesteps=args.timesteps,
             episodes=args.episodes,
             teacher=args.teacher,
-            cache=RESULTS_DIR / "data",
+            cache=args.cache,
+            final_episodes=args.final_episodes,
+            ref_episodes=args.ref_episodes,
         )
         with args.out.open("a") as f:
             f.write(json.dumps(record) + "\n")
@@ -236,7 +278,8 @@ def main(argv: list[str] | None = None) -> None:
         f"variant's, 4 teacher trajectories, {args.timesteps:,} env steps; every rolled-out "
         "iterate's P on "
         f"{args.episodes} held-out episodes (`CURVE_SEED`), the iterate each criterion "
-        "scores lowest and the last iterate evaluated on 100 held-out episodes (`EVAL_SEED`, "
+        "scores lowest and the last iterate evaluated on "
+        f"{args.final_episodes} held-out episodes (`EVAL_SEED`, "
         "bold for the criteria); rank corr.: Spearman's correlation of minus the score with "
         f"the iterates' P. Every record and per-iteration row is in `{args.out.name}`.",
         "",

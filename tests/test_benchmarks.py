@@ -419,3 +419,30 @@ def test_a_tuned_schedule_enters_the_cells_in_its_yaml_form(tmp_path, capsys) ->
     key, kwargs = line.split(" ", 1)
     assert key.startswith("sail|tuned|CartPole-v1|")
     assert json.loads(kwargs) == {"learning_rate": "lin_0.001"}  # JSON-able, read back by lin_
+
+
+def test_selection_probe_scores_every_iterate_and_picks_each_criterions_lowest(tmp_path) -> None:
+    from benchmarks import selection_probe
+
+    out = tmp_path / "probe.jsonl"
+    argv = ["--env", "Pendulum-v1", "--seeds", "0", "--timesteps", "4500", "--episodes", "1"]
+    argv += ["--final-episodes", "2", "--ref-episodes", "2", "--cache", str(tmp_path / "data")]
+    fast = {"n_random_steps": 1000, "n_steps": 1000}
+    argv += ["--set", json.dumps({**fast, "policy_gradient_steps": 20, "idm_gradient_steps": 20})]
+    selection_probe.main([*argv, "--out", str(out)])
+    (record,) = [json.loads(line) for line in out.read_text().splitlines()]
+    rows = record["rows"]
+    # a 1000-step random phase, then 1000-step rollouts: 3 rolled-out iterates, and a last one
+    # that is never rolled out
+    assert [r["iteration"] for r in rows] == list(range(1, len(rows) + 1)) and len(rows) >= 3
+    assert all(np.isfinite(r["p"]) and 0.0 <= r["mean_t"] < 200 for r in rows)
+    for name in selection_probe.CRITERIA:
+        scores = [r["scores"][name] for r in rows]
+        assert record["picks"][name]["iteration"] == rows[int(np.argmin(scores))]["iteration"]
+        assert np.isfinite(record["picks"][name]["p"])
+    assert record["oracle_p_curve"] == max(r["p"] for r in rows)
+    summary = out.with_suffix(".md").read_text()
+    assert "energy_time (vs energy)" in summary and "| Pendulum-v1 | profile | 0 |" in summary
+    # resumable: a second call finds the record and trains nothing
+    selection_probe.main([*argv, "--out", str(out)])
+    assert len(out.read_text().splitlines()) == 1

@@ -173,11 +173,11 @@ class LfOAlgorithm(BaseAlgorithm):
             states; :mod:`sail_sb3.common.selection`). No reward is read. The last iterate
             has no rollout of its own and is not a candidate; with no rollouts at all (BCO
             without ``alpha``) the last iterate stays. Vector observations only. Pooled
-            states do not show how long an episode lasts: where a failing pi's short episodes
-            stay near the teacher's start states it picks badly (LunarLanderContinuous; see
-            the continuous-control guide). ``"energy_time"``: the same on ``(state, t)``,
-            each state with its time step in its episode, so episodes that end too early
-            score worse; states after the teacher's longest trajectory are left out.
+            states do not show how long an episode lasts. ``"energy_time"``: the same on
+            ``(state, t)``, each state with its time step in its episode, so episodes that
+            end too early score worse; states after the teacher's longest trajectory are
+            left out. It ranks iterates better than ``"energy"`` on InvertedPendulum and
+            LunarLanderContinuous (the continuous-control guide).
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).
