@@ -21,16 +21,16 @@ Records go to ``benchmarks/results/idm_labels.jsonl`` (resumable); the summary t
 from __future__ import annotations
 
 import argparse
-import json
-import shlex
-import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from benchmarks.bc_loss import fit_policy
 from benchmarks.harness import RESULTS_DIR, load_records
+from benchmarks.probes import run_missing, write_summary
 from sail_sb3.common.compat import versions
 
 #: Iterations (of 500 M steps) after which M labels the teacher's pairs.
@@ -161,28 +161,24 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=20, help="held-out episodes per P")
     parser.add_argument("--out", type=Path, default=RESULTS_DIR / "idm_labels.jsonl")
     args = parser.parse_args(argv)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
-    for seed in range(args.seeds):
-        if f"{args.env}|mean|{args.demos}|{max(CHECKPOINTS)}|{seed}" in done:
-            continue
-        with args.out.open("a") as f:
-            for record in measure(args.env, seed, args.demos, args.episodes):
-                f.write(json.dumps(record) + "\n")
-    command = shlex.join(sys.argv[1:] if argv is None else argv)
-    lines = [
-        *_table(load_records(args.out)),
-        "",
-        f"Written by `python -m benchmarks.idm_labels {command}`: M fitted on uniform-random "
-        "transitions only (500 Adam steps per iteration, SAIL's defaults), labels of the "
-        f"{args.demos} scripted-teacher trajectories' pairs in M's [-1, 1] units, pi cloned on "
-        f"them and evaluated on {args.episodes} held-out episodes; every record is in "
-        f"`{args.out.name}`.",
-        "",
-        f"Versions: {json.dumps(versions())}",
-    ]
-    args.out.with_suffix(".md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+
+    def job(seed: int) -> Callable[[], list[dict[str, Any]]]:
+        return lambda: measure(args.env, seed, args.demos, args.episodes)
+
+    last = max(CHECKPOINTS)
+    run_missing(
+        args.out,
+        {f"{args.env}|mean|{args.demos}|{last}|{seed}": job(seed) for seed in range(args.seeds)},
+    )
+    write_summary(
+        args.out,
+        _table(load_records(args.out)),
+        argv,
+        "idm_labels",
+        "M fitted on uniform-random transitions only (500 Adam steps per iteration, SAIL's "
+        f"defaults), labels of the {args.demos} scripted-teacher trajectories' pairs in M's "
+        f"[-1, 1] units, pi cloned on them and evaluated on {args.episodes} held-out episodes.",
+    )
 
 
 if __name__ == "__main__":

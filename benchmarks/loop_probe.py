@@ -24,16 +24,15 @@ Records (one per run, with the per-iteration rows) go to ``benchmarks/results/lo
 
 from __future__ import annotations
 
-import argparse
 import json
-import shlex
-import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from benchmarks.harness import CURVE_SEED, RESULTS_DIR, load_records, prepare
+from benchmarks.probes import probe_parser, run_missing, write_summary
 from sail_sb3.common.compat import versions
 
 
@@ -155,55 +154,41 @@ def _table(records: list[dict[str, Any]]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--env", default="InvertedPendulum", help="a continuous env id")
-    parser.add_argument("--seeds", default="3,5", help="comma-separated seeds")
-    parser.add_argument("--variant", default="profile", help="label of --set's arguments")
-    parser.add_argument("--set", default="{}", help="JSON constructor arguments on top")
-    parser.add_argument("--timesteps", type=int, default=100_000)
+    parser = probe_parser(__doc__, seeds="3,5", out=RESULTS_DIR / "loop_probe.jsonl")
     parser.add_argument("--every", type=int, default=3, help="iterations between P checks")
     parser.add_argument("--episodes", type=int, default=5, help="held-out episodes per check")
     parser.add_argument("--fresh", action="store_true", help="also clone a fresh pi")
-    parser.add_argument("--out", type=Path, default=RESULTS_DIR / "loop_probe.jsonl")
     args = parser.parse_args(argv)
     extra = json.loads(args.set)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
-    for seed in (int(s) for s in args.seeds.split(",")):
-        if f"{args.env}|{args.variant}|{seed}" in done:
-            continue
-        record = probe(
-            args.env,
-            seed,
-            args.variant,
-            extra,
-            timesteps=args.timesteps,
-            every=args.every,
-            episodes=args.episodes,
-            fresh=args.fresh,
-            cache=RESULTS_DIR / "data",
-        )
-        with args.out.open("a") as f:
-            f.write(json.dumps(record) + "\n")
-    command = shlex.join(sys.argv[1:] if argv is None else argv)
-    lines = [
-        *_table(load_records(args.out)),
-        "",
-        "Written by `python -m benchmarks.loop_probe` (last: "
-        f"`{command}`): SAIL with the `continuous` profile's arguments for the env plus the "
-        "variant's, the labels and pi's mean compared with the teacher's true actions on its "
-        "state pairs after each iteration's cloning (from the 4th iteration on), P of the "
-        f"loop's pi (and, with `--fresh`, of a fresh pi cloned on the same labels) on "
-        f"{args.episodes} held-out episodes every {args.every} iterations; every record and "
-        "per-iteration row is in "
-        f"`{args.out.name}`.",
-        "",
-        f"Versions: {json.dumps(versions())}",
-    ]
-    args.out.with_suffix(".md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+
+    def job(seed: int) -> Callable[[], list[dict[str, Any]]]:
+        return lambda: [
+            probe(
+                args.env,
+                seed,
+                args.variant,
+                extra,
+                timesteps=args.timesteps,
+                every=args.every,
+                episodes=args.episodes,
+                fresh=args.fresh,
+                cache=RESULTS_DIR / "data",
+            )
+        ]
+
+    seeds = [int(s) for s in args.seeds.split(",")]
+    run_missing(args.out, {f"{args.env}|{args.variant}|{seed}": job(seed) for seed in seeds})
+    write_summary(
+        args.out,
+        _table(load_records(args.out)),
+        argv,
+        "loop_probe",
+        "SAIL with the `continuous` profile's arguments for the env plus the variant's, the "
+        "labels and pi's mean compared with the teacher's true actions on its state pairs "
+        "after each iteration's cloning (from the 4th iteration on), P of the loop's pi (and, "
+        f"with `--fresh`, of a fresh pi cloned on the same labels) on {args.episodes} held-out "
+        f"episodes every {args.every} iterations; the per-iteration rows are in the records.",
+    )
 
 
 if __name__ == "__main__":

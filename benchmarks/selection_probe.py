@@ -26,17 +26,16 @@ to ``selection_probe.md``.
 
 from __future__ import annotations
 
-import argparse
 import copy
 import json
-import shlex
-import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from benchmarks.harness import CURVE_SEED, RESULTS_DIR, load_records, prepare
+from benchmarks.probes import probe_parser, run_missing, write_summary
 from sail_sb3.common.compat import versions
 
 #: The criteria scored: name -> PolicySelector keyword arguments (``None``: states alone).
@@ -230,15 +229,8 @@ def _comparisons(records: list[dict[str, Any]]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--env", default="InvertedPendulum", help="a continuous env id")
-    parser.add_argument("--seeds", default="3,9", help="comma-separated seeds")
-    parser.add_argument("--variant", default="profile", help="label of --set's arguments")
-    parser.add_argument("--set", default="{}", help="JSON constructor arguments on top")
+    parser = probe_parser(__doc__, seeds="3,9", out=RESULTS_DIR / "selection_probe.jsonl")
     parser.add_argument("--teacher", default="scripted", help="teacher kind of the demos")
-    parser.add_argument("--timesteps", type=int, default=100_000)
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes per iterate")
     parser.add_argument(
         "--final-episodes", type=int, default=100, help="held-out episodes of the picks"
@@ -247,46 +239,39 @@ def main(argv: list[str] | None = None) -> None:
         "--ref-episodes", type=int, default=100, help="episodes of the random/teacher returns"
     )
     parser.add_argument("--cache", type=Path, default=RESULTS_DIR / "data")
-    parser.add_argument("--out", type=Path, default=RESULTS_DIR / "selection_probe.jsonl")
     args = parser.parse_args(argv)
     extra = json.loads(args.set)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
-    for seed in (int(s) for s in args.seeds.split(",")):
-        if f"{args.env}|{args.variant}|{seed}" in done:
-            continue
-        record = probe(
-            args.env,
-            seed,
-            args.variant,
-            extra,
-            timesteps=args.timesteps,
-            episodes=args.episodes,
-            teacher=args.teacher,
-            cache=args.cache,
-            final_episodes=args.final_episodes,
-            ref_episodes=args.ref_episodes,
-        )
-        with args.out.open("a") as f:
-            f.write(json.dumps(record) + "\n")
-    command = shlex.join(sys.argv[1:] if argv is None else argv)
-    lines = [
-        *_table(load_records(args.out)),
-        "",
-        "Written by `python -m benchmarks.selection_probe` (last: "
-        f"`{command}`): SAIL with the `continuous` profile's arguments for the env plus the "
-        f"variant's, 4 teacher trajectories, {args.timesteps:,} env steps; every rolled-out "
-        "iterate's P on "
-        f"{args.episodes} held-out episodes (`CURVE_SEED`), the iterate each criterion "
-        "scores lowest and the last iterate evaluated on "
-        f"{args.final_episodes} held-out episodes (`EVAL_SEED`, "
-        "bold for the criteria); rank corr.: Spearman's correlation of minus the score with "
-        f"the iterates' P. Every record and per-iteration row is in `{args.out.name}`.",
-        "",
-        f"Versions: {json.dumps(versions())}",
-    ]
-    args.out.with_suffix(".md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+
+    def job(seed: int) -> Callable[[], list[dict[str, Any]]]:
+        return lambda: [
+            probe(
+                args.env,
+                seed,
+                args.variant,
+                extra,
+                timesteps=args.timesteps,
+                episodes=args.episodes,
+                teacher=args.teacher,
+                cache=args.cache,
+                final_episodes=args.final_episodes,
+                ref_episodes=args.ref_episodes,
+            )
+        ]
+
+    seeds = [int(s) for s in args.seeds.split(",")]
+    run_missing(args.out, {f"{args.env}|{args.variant}|{seed}": job(seed) for seed in seeds})
+    write_summary(
+        args.out,
+        _table(load_records(args.out)),
+        argv,
+        "selection_probe",
+        "SAIL with the `continuous` profile's arguments for the env plus the variant's, 4 "
+        f"teacher trajectories, {args.timesteps:,} env steps; every rolled-out iterate's P on "
+        f"{args.episodes} held-out episodes (`CURVE_SEED`), the iterate each criterion scores "
+        f"lowest and the last iterate evaluated on {args.final_episodes} held-out episodes "
+        "(`EVAL_SEED`, bold for the criteria); rank corr.: Spearman's correlation of minus "
+        "the score with the iterates' P.",
+    )
 
 
 if __name__ == "__main__":

@@ -1,0 +1,70 @@
+"""What the per-iteration probes share: their common arguments, resumable records, summaries.
+
+``benchmarks.loop_probe`` and ``benchmarks.selection_probe`` each train SAIL once per seed on
+a continuous env and write one JSONL record per run (keyed ``env|variant|seed``), then a
+markdown summary beside the records; ``benchmarks.idm_labels`` writes its summary the same
+way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+from benchmarks.harness import load_records
+from sail_sb3.common.compat import versions
+
+
+def probe_parser(doc: str | None, *, seeds: str, out: Path) -> argparse.ArgumentParser:
+    """A parser with the arguments every SAIL probe takes: ``--env``, ``--seeds`` (comma-
+    separated, default ``seeds``), ``--variant``, ``--set``, ``--timesteps`` and ``--out``."""
+    parser = argparse.ArgumentParser(
+        description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--env", default="InvertedPendulum", help="a continuous env id")
+    parser.add_argument("--seeds", default=seeds, help="comma-separated seeds")
+    parser.add_argument("--variant", default="profile", help="label of --set's arguments")
+    parser.add_argument("--set", default="{}", help="JSON constructor arguments on top")
+    parser.add_argument("--timesteps", type=int, default=100_000)
+    parser.add_argument("--out", type=Path, default=out)
+    return parser
+
+
+def run_missing(out: Path, jobs: dict[str, Callable[[], Iterable[dict[str, Any]]]]) -> None:
+    """Append to ``out`` the records of each job whose key ``out`` does not hold yet.
+
+    ``jobs``: key -> a call that runs it and returns its records (one of them with that
+    ``key``). A job's records are written once it has finished, all together, so an
+    interrupted run leaves no job half written; a rerun goes on with the missing ones.
+    """
+    out.parent.mkdir(parents=True, exist_ok=True)
+    done = {r["key"] for r in load_records(out)} if out.exists() else set()
+    for key, job in jobs.items():
+        if key in done:
+            continue
+        lines = "".join(json.dumps(record) + "\n" for record in job())
+        with out.open("a") as f:
+            f.write(lines)
+
+
+def write_summary(
+    out: Path, table: list[str], argv: list[str] | None, module: str, description: str
+) -> None:
+    """Write ``out``'s markdown summary (``.md`` beside it) and print it: ``table``, the
+    command that wrote it, ``description`` and the versions."""
+    command = shlex.join(sys.argv[1:] if argv is None else argv)
+    lines = [
+        *table,
+        "",
+        f"Written by `python -m benchmarks.{module}` (last: `{command}`): {description} "
+        f"Every record is in `{out.name}`.",
+        "",
+        f"Versions: {json.dumps(versions())}",
+    ]
+    out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
