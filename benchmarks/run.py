@@ -270,7 +270,9 @@ CONTINUOUS_LFO: dict[str, Any] = {
 #: labels' measurement and one seed, confirmed on the others; not tuned. Since commit 1a60e53
 #: also policy_selection="energy" (the iterate whose rollouts are nearest the teacher's
 #: states): 1.00 on 8 of 10 seeds, mean 0.91 (variant ``ortho-mode-loop-select``; mean
-#: difference +0.14 [-0.01, +0.32] over the same seeds).
+#: difference +0.14 [-0.01, +0.32] over the same seeds). Since then "energy_time" (the same
+#: on (state, time step)), which picked iterates at least as good on every seed of the same 10
+#: runs (``python -m benchmarks.selection_probe``, benchmarks/results/selection_probe.md).
 CONTINUOUS_SAIL_INVERTED_PENDULUM: dict[str, Any] = {
     "policy_kwargs": {"net_arch": [64, 64], "ortho_init": True},
     "policy_obs_norm": "teacher",
@@ -278,7 +280,7 @@ CONTINUOUS_SAIL_INVERTED_PENDULUM: dict[str, Any] = {
     "generator_loss": False,
     "adversarial_loss": False,
     "discriminator_filter": False,
-    "policy_selection": "energy",
+    "policy_selection": "energy_time",
 }
 
 PROFILES["continuous"] = Profile(
