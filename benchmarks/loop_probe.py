@@ -25,14 +25,13 @@ Records (one per run, with the per-iteration rows) go to ``benchmarks/results/lo
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from benchmarks.harness import CURVE_SEED, RESULTS_DIR, load_records, prepare
-from benchmarks.probes import probe_parser, run_missing, write_summary
+from benchmarks.probes import probe_parser, run_seeds, write_summary
 from sail_sb3.common.compat import versions
 
 
@@ -161,23 +160,20 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     extra = json.loads(args.set)
 
-    def job(seed: int) -> Callable[[], list[dict[str, Any]]]:
-        return lambda: [
-            probe(
-                args.env,
-                seed,
-                args.variant,
-                extra,
-                timesteps=args.timesteps,
-                every=args.every,
-                episodes=args.episodes,
-                fresh=args.fresh,
-                cache=RESULTS_DIR / "data",
-            )
-        ]
-
-    seeds = [int(s) for s in args.seeds.split(",")]
-    run_missing(args.out, {f"{args.env}|{args.variant}|{seed}": job(seed) for seed in seeds})
+    run_seeds(
+        args,
+        lambda seed: probe(
+            args.env,
+            seed,
+            args.variant,
+            extra,
+            timesteps=args.timesteps,
+            every=args.every,
+            episodes=args.episodes,
+            fresh=args.fresh,
+            cache=RESULTS_DIR / "data",
+        ),
+    )
     write_summary(
         args.out,
         _table(load_records(args.out)),

@@ -52,6 +52,17 @@ def run_missing(out: Path, jobs: dict[str, Callable[[], Iterable[dict[str, Any]]
             f.write(lines)
 
 
+def run_seeds(args: argparse.Namespace, run: Callable[[int], dict[str, Any]]) -> None:
+    """:func:`run_missing` for a probe's ``--seeds``: one record ``run(seed)`` per seed, keyed
+    ``env|variant|seed``, into ``--out``."""
+
+    def job(seed: int) -> Callable[[], list[dict[str, Any]]]:
+        return lambda: [run(seed)]
+
+    seeds = [int(s) for s in args.seeds.split(",")]
+    run_missing(args.out, {f"{args.env}|{args.variant}|{seed}": job(seed) for seed in seeds})
+
+
 def write_summary(
     out: Path, table: list[str], argv: list[str] | None, module: str, description: str
 ) -> None:

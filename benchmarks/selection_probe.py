@@ -28,14 +28,13 @@ from __future__ import annotations
 
 import copy
 import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from benchmarks.harness import CURVE_SEED, RESULTS_DIR, load_records, prepare
-from benchmarks.probes import probe_parser, run_missing, write_summary
+from benchmarks.probes import probe_parser, run_seeds, write_summary
 from sail_sb3.common.compat import versions
 
 #: The criteria scored: name -> PolicySelector keyword arguments (``None``: states alone).
@@ -242,24 +241,21 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     extra = json.loads(args.set)
 
-    def job(seed: int) -> Callable[[], list[dict[str, Any]]]:
-        return lambda: [
-            probe(
-                args.env,
-                seed,
-                args.variant,
-                extra,
-                timesteps=args.timesteps,
-                episodes=args.episodes,
-                teacher=args.teacher,
-                cache=args.cache,
-                final_episodes=args.final_episodes,
-                ref_episodes=args.ref_episodes,
-            )
-        ]
-
-    seeds = [int(s) for s in args.seeds.split(",")]
-    run_missing(args.out, {f"{args.env}|{args.variant}|{seed}": job(seed) for seed in seeds})
+    run_seeds(
+        args,
+        lambda seed: probe(
+            args.env,
+            seed,
+            args.variant,
+            extra,
+            timesteps=args.timesteps,
+            episodes=args.episodes,
+            teacher=args.teacher,
+            cache=args.cache,
+            final_episodes=args.final_episodes,
+            ref_episodes=args.ref_episodes,
+        ),
+    )
     write_summary(
         args.out,
         _table(load_records(args.out)),

@@ -177,7 +177,8 @@ class LfOAlgorithm(BaseAlgorithm):
             ``(state, t)``, each state with its time step in its episode, so episodes that
             end too early score worse; states after the teacher's longest trajectory are
             left out. It ranks iterates better than ``"energy"`` on InvertedPendulum and
-            LunarLanderContinuous (the continuous-control guide).
+            LunarLanderContinuous; on the latter neither beats the last iterate (the
+            continuous-control guide).
         policy_kwargs: extra arguments of the policy class.
         stats_window_size: episodes averaged in ``rollout/`` logs.
         tensorboard_log: tensorboard log directory (``None``: none).

@@ -13,8 +13,8 @@ states near the start, which every teacher trajectory also visits. ``"energy_tim
 instead samples of ``(state, t)``, each state with its time step in its episode (the
 time-indexed state occupancy a finite-horizon imitator should match), so an episode that ends
 early leaves a mismatch in ``t``. States after the teacher's longest trajectory are left out:
-the demonstrations say nothing of them (a LunarLander pi whose sampled actions keep it awake on
-the pad runs on to the time limit after the teacher's episodes have ended, at rest).
+the demonstrations say nothing of them (LunarLanderContinuous: good iterates' sampled
+rollouts run on to the time limit, where the teacher's episodes end at rest after ~190 steps).
 
 The energy distance of samples ``X`` and ``Y`` is ``2 E|X - Y| - E|X - X'| - E|Y - Y'|``
 (Euclidean norms, independent copies): zero for identical distributions, positive otherwise,
