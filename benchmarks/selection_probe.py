@@ -10,7 +10,11 @@ same rollouts with each criterion of :mod:`sail_sb3.common.selection`:
   "energy"``);
 * ``energy_time``: the same on ``(state, t)`` with time weighted ``sqrt(d)``, states after the
   teacher's longest trajectory left out (``policy_selection="energy_time"``);
-* ``energy_time_w1``: time weighted 1 (as one more state dimension).
+* ``energy_time_w1``: time weighted 1 (as one more state dimension);
+* with ``--mode-episodes K``: ``energy_time_mode1`` / ``energy_time_modeK``, ``energy_time``
+  on 1 / K whole episodes of the iterate's *mode* (deterministic, as it is evaluated) on
+  training-side seeds, instead of its sampled rollouts. Those episodes cost env steps the loop
+  does not take (``mode_steps`` per row).
 
 One training run thus shows what every criterion would have left in the model, next to the
 last iterate (``policy_selection="last"``) and the best iterate P could pick (an oracle no
@@ -45,6 +49,12 @@ CRITERIA: dict[str, dict[str, Any] | None] = {
 }
 
 
+#: First seed of ``--mode-episodes``' episodes (iterate ``i`` of run ``seed``: ``SELECTION_SEED
+#: + 1000 seed + K (i - 1) + j``): on the training side of ``EVAL_SEED``, as episodes a learner
+#: ran itself would be, apart from the demonstrations' seeds (``0 .. n - 1``).
+SELECTION_SEED = 900_000
+
+
 def _spearman(a: np.ndarray, b: np.ndarray) -> float:
     ra, rb = np.argsort(np.argsort(a)), np.argsort(np.argsort(b))
     if ra.std() == 0 or rb.std() == 0:
@@ -64,6 +74,7 @@ def probe(
     cache: Path,
     final_episodes: int = 100,
     ref_episodes: int = 100,
+    mode_episodes: int = 0,
 ) -> dict[str, Any]:
     """One SAIL run, every rolled-out iterate scored and measured; returns the run's record."""
     import torch as th
@@ -130,11 +141,21 @@ def probe(
     for snap in snapshots:
         row = {k: snap[k] for k in ("iteration", "timesteps", "scores", "mean_t")}
         row["p"] = p_of(snap["weights"], episodes, CURVE_SEED)
+        if mode_episodes:
+            model.policy.load_state_dict(snap["weights"])
+            first = SELECTION_SEED + 1000 * seed + mode_episodes * (snap["iteration"] - 1)
+            runs = [_mode_episode(model, env_id, first + j) for j in range(mode_episodes)]
+            timed = selectors["energy_time"]
+            for label, part in ((1, runs[:1]), (mode_episodes, runs)):
+                row["scores"][f"energy_time_mode{label}"] = timed.score(
+                    np.concatenate([s for s, _ in part]), np.concatenate([t for _, t in part])
+                )
+            row["mode_steps"] = int(sum(len(t) for _, t in runs))
         rows.append(row)
         print(json.dumps(row), flush=True)
     p_curve = np.array([r["p"] for r in rows])
     picks: dict[str, Any] = {}
-    for name in CRITERIA:
+    for name in rows[0]["scores"]:
         scores = np.array([r["scores"][name] for r in rows])
         best = int(np.argmin(scores))  # a tie keeps the earlier iterate, as the selector does
         picks[name] = {
@@ -153,6 +174,7 @@ def probe(
         "episodes": episodes,
         "iterations": model._iteration,
         "final_episodes": final_episodes,
+        "mode_episodes": mode_episodes,
         "last_p": p_of(model.final_weights, final_episodes, _eval_seed()),
         "oracle_p_curve": float(p_curve.max()),
         "picks": picks,
@@ -161,25 +183,54 @@ def probe(
     }
 
 
+def _mode_episode(model: Any, env_id: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """One episode of pi's mode on a training-side seed: its states and their time steps."""
+    import gymnasium as gym
+
+    from sail_sb3.common.compat import resolve_env_id
+
+    env = gym.make(resolve_env_id(env_id))
+    obs, _ = env.reset(seed=seed)
+    states, done = [], False
+    while not done:
+        states.append(np.asarray(obs, dtype=np.float64))
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, _ = env.step(action)
+        done = terminated or truncated
+    env.close()
+    return np.stack(states), np.arange(len(states))
+
+
 def _eval_seed() -> int:
     from sail_sb3.evaluation import EVAL_SEED
 
     return EVAL_SEED
 
 
-def _table(records: list[dict[str, Any]]) -> list[str]:
+def _criteria(records: list[dict[str, Any]]) -> list[str]:
+    """The criteria of :data:`CRITERIA` and those of ``--mode-episodes`` some record has."""
     names = list(CRITERIA)
+    for r in records:
+        names += [n for n in r["picks"] if n not in names]
+    return names
+
+
+def _pick_cell(record: dict[str, Any], name: str) -> str:
+    pick = record["picks"].get(name)
+    if pick is None:
+        return "-"
+    return f"{pick['iteration']}, **{pick['p']:.3f}**, {pick['spearman']:.2f}"
+
+
+def _table(records: list[dict[str, Any]]) -> list[str]:
+    names = _criteria(records)
     head = " | ".join(f"{n}: iteration, P, rank corr." for n in names)
     lines = [
         f"| env | variant | seed | iterates | last P | best iterate's P (curve) | {head} |",
         "|---|---|---|---|---|---|" + "---|" * len(names),
     ]
     for r in sorted(records, key=lambda r: (r["env"], r["variant"], r["seed"])):
-        cells = " | ".join(
-            f"{r['picks'][n]['iteration']}, **{r['picks'][n]['p']:.3f}**, "
-            f"{r['picks'][n]['spearman']:.2f}"
-            for n in names
-        )
+        cells = " | ".join(_pick_cell(r, n) for n in names)
         lines.append(
             f"| {r['env']} | {r['variant']} | {r['seed']} | {len(r['rows'])} "
             f"| {r['last_p']:.3f} | {r['oracle_p_curve']:.3f} | {cells} |"
@@ -205,20 +256,21 @@ def _comparisons(records: list[dict[str, Any]]) -> list[str]:
                 (r for r in records if r["env"] == env and r["variant"] == variant),
                 key=lambda r: r["seed"],
             )
-            last = np.array([r["last_p"] for r in group])
-            for name in CRITERIA:
-                picked = np.array([r["picks"][name]["p"] for r in group])
+            for name in _criteria(group):
+                scored = [r for r in group if name in r["picks"]]
+                last = np.array([r["last_p"] for r in scored])
+                picked = np.array([r["picks"][name]["p"] for r in scored])
                 baselines = [("last", last)]
                 if name != "energy":
                     baselines.append(
-                        ("energy", np.array([r["picks"]["energy"]["p"] for r in group]))
+                        ("energy", np.array([r["picks"]["energy"]["p"] for r in scored]))
                     )
                 for label, base in baselines:
                     diff = picked - base
                     lo, hi = _mean_ci(diff, rng, 10_000)
                     imp = stats.improvement(picked, base)
                     lines.append(
-                        f"| {env} | {variant} | {len(group)} "
+                        f"| {env} | {variant} | {len(scored)} "
                         f"| {last.mean():.3f} ± {last.std():.3f} "
                         f"| {name} (vs {label}) | {picked.mean():.3f} ± {picked.std():.3f} "
                         f"| {diff.mean():+.3f} [{lo:+.3f}, {hi:+.3f}] "
@@ -238,6 +290,13 @@ def main(argv: list[str] | None = None) -> None:
         "--ref-episodes", type=int, default=100, help="episodes of the random/teacher returns"
     )
     parser.add_argument("--cache", type=Path, default=RESULTS_DIR / "data")
+    parser.add_argument(
+        "--mode-episodes",
+        type=int,
+        default=0,
+        help="K > 0: also score every iterate on K episodes of its mode (training-side seeds), "
+        "criteria energy_time_mode1 (the first) and energy_time_modeK (all K)",
+    )
     args = parser.parse_args(argv)
     extra = json.loads(args.set)
 
@@ -254,6 +313,7 @@ def main(argv: list[str] | None = None) -> None:
             cache=args.cache,
             final_episodes=args.final_episodes,
             ref_episodes=args.ref_episodes,
+            mode_episodes=args.mode_episodes,
         ),
     )
     write_summary(

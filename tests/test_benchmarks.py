@@ -427,6 +427,7 @@ def test_selection_probe_scores_every_iterate_and_picks_each_criterions_lowest(t
     out = tmp_path / "probe.jsonl"
     argv = ["--env", "Pendulum-v1", "--seeds", "0", "--timesteps", "4500", "--episodes", "1"]
     argv += ["--final-episodes", "2", "--ref-episodes", "2", "--cache", str(tmp_path / "data")]
+    argv += ["--mode-episodes", "2"]
     fast = {"n_random_steps": 1000, "n_steps": 1000}
     argv += ["--set", json.dumps({**fast, "policy_gradient_steps": 20, "idm_gradient_steps": 20})]
     selection_probe.main([*argv, "--out", str(out)])
@@ -436,13 +437,16 @@ def test_selection_probe_scores_every_iterate_and_picks_each_criterions_lowest(t
     # that is never rolled out
     assert [r["iteration"] for r in rows] == list(range(1, len(rows) + 1)) and len(rows) >= 3
     assert all(np.isfinite(r["p"]) and 0.0 <= r["mean_t"] < 200 for r in rows)
-    for name in selection_probe.CRITERIA:
+    # two whole episodes of each iterate's mode (Pendulum's are 200 steps), scored as well
+    assert all(r["mode_steps"] == 400 for r in rows)
+    for name in [*selection_probe.CRITERIA, "energy_time_mode1", "energy_time_mode2"]:
         scores = [r["scores"][name] for r in rows]
         assert record["picks"][name]["iteration"] == rows[int(np.argmin(scores))]["iteration"]
         assert np.isfinite(record["picks"][name]["p"])
     assert record["oracle_p_curve"] == max(r["p"] for r in rows)
     summary = out.with_suffix(".md").read_text()
     assert "energy_time (vs energy)" in summary and "| Pendulum-v1 | profile | 0 |" in summary
+    assert "energy_time_mode2 (vs last)" in summary
     # resumable: a second call finds the record and trains nothing
     selection_probe.main([*argv, "--out", str(out)])
     assert len(out.read_text().splitlines()) == 1
