@@ -1,6 +1,7 @@
 """Which criterion picks a good iterate? ``policy_selection``'s scores against every iterate's P.
 
-SAIL (the ``continuous`` profile's arguments for the env, plus ``--set``) trains once per seed.
+SAIL (the ``--profile``'s arguments for the env, ``continuous`` by default, plus ``--set``)
+trains once per seed.
 At the end of every rollout phase the probe keeps the iterate that made it (pi's weights), the
 states it visited and each state's time step in its episode. After training it measures every
 iterate's P on ``--episodes`` held-out episodes (``CURVE_SEED``, deterministic) and scores the
@@ -75,6 +76,7 @@ def probe(
     final_episodes: int = 100,
     ref_episodes: int = 100,
     mode_episodes: int = 0,
+    profile: str = "continuous",
 ) -> dict[str, Any]:
     """One SAIL run, every rolled-out iterate scored and measured; returns the run's record."""
     import torch as th
@@ -89,7 +91,7 @@ def probe(
     from sail_sb3.evaluation import evaluate, performance
 
     th.set_num_threads(1)
-    kwargs = parse_hyperparams({**PROFILES["continuous"].kwargs_for("sail", env_id), **extra})
+    kwargs = parse_hyperparams({**PROFILES[profile].kwargs_for("sail", env_id), **extra})
     kwargs.pop("policy", None)
     kwargs["policy_selection"] = "energy"  # records the rollout states; scored below
     prep = prepare(env_id, 4, teacher, ref_episodes, cache)
@@ -169,6 +171,7 @@ def probe(
         "env": env_id,
         "variant": variant,
         "seed": seed,
+        "profile": profile,
         "kwargs": dict(extra),
         "timesteps": timesteps,
         "episodes": episodes,
@@ -226,13 +229,14 @@ def _table(records: list[dict[str, Any]]) -> list[str]:
     names = _criteria(records)
     head = " | ".join(f"{n}: iteration, P, rank corr." for n in names)
     lines = [
-        f"| env | variant | seed | iterates | last P | best iterate's P (curve) | {head} |",
-        "|---|---|---|---|---|---|" + "---|" * len(names),
+        f"| env | variant | seed | env steps | iterates | last P | best iterate's P (curve) "
+        f"| {head} |",
+        "|---|---|---|---|---|---|---|" + "---|" * len(names),
     ]
     for r in sorted(records, key=lambda r: (r["env"], r["variant"], r["seed"])):
         cells = " | ".join(_pick_cell(r, n) for n in names)
         lines.append(
-            f"| {r['env']} | {r['variant']} | {r['seed']} | {len(r['rows'])} "
+            f"| {r['env']} | {r['variant']} | {r['seed']} | {r['timesteps']:,} | {len(r['rows'])} "
             f"| {r['last_p']:.3f} | {r['oracle_p_curve']:.3f} | {cells} |"
         )
     lines += ["", *_comparisons(records)]
@@ -281,6 +285,12 @@ def _comparisons(records: list[dict[str, Any]]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = probe_parser(__doc__, seeds="3,9", out=RESULTS_DIR / "selection_probe.jsonl")
+    parser.add_argument(
+        "--profile",
+        default="continuous",
+        choices=("continuous", "mujoco"),
+        help="the benchmark profile whose SAIL arguments for the env are used",
+    )
     parser.add_argument("--teacher", default="scripted", help="teacher kind of the demos")
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes per iterate")
     parser.add_argument(
@@ -314,6 +324,7 @@ def main(argv: list[str] | None = None) -> None:
             final_episodes=args.final_episodes,
             ref_episodes=args.ref_episodes,
             mode_episodes=args.mode_episodes,
+            profile=args.profile,
         ),
     )
     write_summary(
@@ -321,9 +332,11 @@ def main(argv: list[str] | None = None) -> None:
         _table(load_records(args.out)),
         argv,
         "selection_probe",
-        "SAIL with the `continuous` profile's arguments for the env plus the variant's, 4 "
-        f"teacher trajectories, {args.timesteps:,} env steps; every rolled-out iterate's P on "
-        f"{args.episodes} held-out episodes (`CURVE_SEED`), the iterate each criterion scores "
+        "SAIL with the profile's arguments for the env (`continuous`, or the record's "
+        "`profile`) plus the variant's, 4 "
+        "teacher trajectories, the env steps of the table; every rolled-out iterate's P on "
+        "the record's `episodes` held-out episodes (`CURVE_SEED`; 10 unless a command in "
+        "`benchmarks/README.md` says otherwise), the iterate each criterion scores "
         f"lowest and the last iterate evaluated on {args.final_episodes} held-out episodes "
         "(`EVAL_SEED`, bold for the criteria); rank corr.: Spearman's correlation of minus "
         "the score with the iterates' P.",

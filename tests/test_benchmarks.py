@@ -445,7 +445,8 @@ def test_selection_probe_scores_every_iterate_and_picks_each_criterions_lowest(t
         assert np.isfinite(record["picks"][name]["p"])
     assert record["oracle_p_curve"] == max(r["p"] for r in rows)
     summary = out.with_suffix(".md").read_text()
-    assert "energy_time (vs energy)" in summary and "| Pendulum-v1 | profile | 0 |" in summary
+    assert "energy_time (vs energy)" in summary
+    assert "| Pendulum-v1 | profile | 0 | 4,500 |" in summary
     assert "energy_time_mode2 (vs last)" in summary
     # resumable: a second call finds the record and trains nothing
     selection_probe.main([*argv, "--out", str(out)])
