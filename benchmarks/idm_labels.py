@@ -38,6 +38,42 @@ CHECKPOINTS = (8, 24, 48)
 LABELS = ("sample", "mean")
 
 
+def _lunar_lander_engines(actions: np.ndarray) -> np.ndarray:
+    """LunarLanderContinuous's engine settings for env-unit actions, as its ``step`` does it.
+
+    Main engine: off for ``a[0] <= 0``, else power ``(clip(a[0], 0, 1) + 1) / 2`` (0.5-1.0);
+    side engines: off for ``|a[1]| <= 0.5``, else ``sign(a[1]) * clip(|a[1]|, 0.5, 1)``. Actions
+    inside a dead zone all make the same transition, so no inverse model can tell them apart.
+    """
+    a = np.clip(actions, -1.0, 1.0)
+    main = np.where(a[:, 0] > 0.0, (np.clip(a[:, 0], 0.0, 1.0) + 1.0) / 2.0, 0.0)
+    side = np.where(np.abs(a[:, 1]) > 0.5, np.sign(a[:, 1]) * np.abs(a[:, 1]), 0.0)
+    return np.stack([main, side], axis=1)
+
+
+#: Envs whose actions have dead zones: the map from actions to what the env does with them.
+#: Labels are also compared with the teacher's actions through it (``effect_*`` fields).
+EFFECTS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "LunarLanderContinuous": _lunar_lander_engines,
+}
+
+
+def effect_agreement(env_id: str, labels: np.ndarray, true: np.ndarray) -> dict[str, float]:
+    """How often labels and true actions set each actuator alike (on / off and its sign), and
+    the mean absolute difference of the settings; empty for an env without an entry in
+    :data:`EFFECTS`."""
+    effect = EFFECTS.get(env_id.split("-v")[0])
+    if effect is None:
+        return {}
+    y, x = effect(labels), effect(true)
+    out: dict[str, float] = {}
+    for i in range(x.shape[1]):
+        out[f"effect_agree_{i}"] = float((np.sign(y[:, i]) == np.sign(x[:, i])).mean())
+        out[f"effect_mae_{i}"] = float(np.abs(y[:, i] - x[:, i]).mean())
+        out[f"effect_on_{i}"] = float((x[:, i] != 0).mean())
+    return out
+
+
 def measure(env_id: str, seed: int, n_demos: int, episodes: int) -> list[dict]:
     """One M trained on random data; a record per checkpoint and label kind."""
     import gymnasium as gym
@@ -96,8 +132,10 @@ def measure(env_id: str, seed: int, n_demos: int, episodes: int) -> list[dict]:
             params = idm(t_obs, t_next)
             gen = th.Generator().manual_seed(seed * 1000 + iteration)
             labels = {"sample": head.clip(head.sample(params, gen)), "mean": head.mode(params)}
+        true_env = head.to_env(t_acts).numpy()
         for kind in LABELS:
             y, x = labels[kind].numpy().ravel(), t_acts.numpy().ravel()
+            effects = effect_agreement(env_id, head.to_env(labels[kind]).numpy(), true_env)
             th.manual_seed(seed)
             pi = LfOPolicy(
                 env.observation_space, env.action_space, net_arch=(64, 64), ortho_init=True
@@ -122,6 +160,7 @@ def measure(env_id: str, seed: int, n_demos: int, episodes: int) -> list[dict]:
                     "p": res.performance,
                     "aer": res.model.mean_return,
                     "clone_wall_s": round(time.perf_counter() - start, 2),
+                    **effects,
                     "versions": versions(),
                 }
             )
@@ -148,6 +187,28 @@ def _table(records: list[dict]) -> list[str]:
             f"{m('mae'):.5f} | {m('m_std'):.5f} | {m('true_action_std'):.5f} | "
             f"{m('p'):.3f}, {min(r['p'] for r in rs):.3f} |"
         )
+    effect_groups = {k: rs for k, rs in sorted(groups.items()) if "effect_agree_0" in rs[0]}
+    if effect_groups:
+        lines += [
+            "",
+            "Through the env's dead zones (`EFFECTS`): how often the label sets each actuator "
+            "as the teacher's action does (on/off and sign), the mean absolute difference of "
+            "the settings, and how often the teacher's action has the actuator on.",
+            "",
+            "| env | labels | after iteration | actuator | agreement | setting MAE "
+            "| teacher's on-rate |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for (env, kind, it), rs in effect_groups.items():
+            n_act = sum(1 for f in rs[0] if f.startswith("effect_agree_"))
+            for i in range(n_act):
+                agree, mae, on = (
+                    float(np.mean([r[f"effect_{f}_{i}"] for r in rs]))
+                    for f in ("agree", "mae", "on")
+                )
+                lines.append(
+                    f"| {env} | {kind} | {it} | {i} | {agree:.3f} | {mae:.3f} | {on:.3f} |"
+                )
     return lines
 
 

@@ -403,6 +403,37 @@ def test_idm_labels_refuses_an_env_without_box_actions() -> None:
         idm_labels.measure("CartPole-v1", seed=0, n_demos=1, episodes=1)
 
 
+def test_idm_labels_lunar_lander_engine_map_matches_the_env() -> None:
+    """Two actions the map sets alike make the same transition; set apart, different ones."""
+    import gymnasium as gym
+
+    from benchmarks import idm_labels
+    from sail_sb3.common.compat import resolve_env_id
+
+    def next_obs(action: list[float]) -> np.ndarray:
+        env = gym.make(resolve_env_id("LunarLanderContinuous"))
+        env.reset(seed=3)
+        return env.step(np.array(action, dtype=np.float32))[0]
+
+    pairs = [  # (a, b, same effect)
+        ([-0.3, 0.2], [-0.9, -0.45], True),  # both engines off either way
+        ([0.5, 0.1], [0.5, -0.3], True),  # side engine in its dead zone
+        ([0.5, 0.0], [0.6, 0.0], False),
+        ([0.0, 0.0], [0.01, 0.0], False),  # the main engine starts at half power
+        ([-1.0, 0.6], [-1.0, -0.6], False),
+    ]
+    for a, b, same in pairs:
+        effect = idm_labels.EFFECTS["LunarLanderContinuous"](np.array([a, b]))
+        assert bool(np.allclose(effect[0], effect[1])) == same, (a, b, effect)
+        assert bool(np.allclose(next_obs(a), next_obs(b))) == same, (a, b)
+    agreement = idm_labels.effect_agreement(
+        "LunarLanderContinuous-v2", np.array([[-0.5, 0.2], [0.3, 0.9]]), np.array([[0.2, 0.1]] * 2)
+    )
+    assert agreement["effect_agree_0"] == 0.5 and agreement["effect_agree_1"] == 0.5
+    assert agreement["effect_on_0"] == 1.0 and agreement["effect_on_1"] == 0.0
+    assert idm_labels.effect_agreement("InvertedPendulum", np.zeros((2, 1)), np.zeros((2, 1))) == {}
+
+
 def test_loop_probe_refuses_an_env_without_box_actions(tmp_path) -> None:
     from benchmarks import loop_probe
 
