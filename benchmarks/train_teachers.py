@@ -26,11 +26,13 @@ import torch
 from sail_sb3.common.compat import canonical_env_name, resolve_env_id, versions
 from sail_sb3.evaluation import evaluate, random_return
 from sail_sb3.teachers import (
+    BELOW_BAND_FLOORS,
     TEACHER_BANDS,
     TEACHER_CONFIGS,
     available_scripted_teachers,
     load_sb3_teacher,
     scripted_teacher,
+    ships_below_band,
     train_teacher,
 )
 
@@ -136,6 +138,10 @@ def run_env(
             train_wall_s=None if train_s is None else round(train_s, 1),
             zip=f"{name}.zip",
         )
+        below_band = ships_below_band(name, result.mean_return)
+        trained["shipped"] = bool(trained["passed"] or below_band)
+        if below_band:
+            trained.update(below_band=True, floor=BELOW_BAND_FLOORS[name])
         entry["trained"] = trained
 
     if name in available_scripted_teachers():

@@ -15,6 +15,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from sail_sb3.common.compat import make_env, mujoco_available, resolve_env_id
 from sail_sb3.evaluation import EVAL_SEED, evaluate
 from sail_sb3.teachers import (
+    BELOW_BAND_FLOORS,
     TEACHER_BANDS,
     TEACHER_CONFIGS,
     TEACHER_DIR_ENV_VAR,
@@ -25,7 +26,9 @@ from sail_sb3.teachers import (
     load_sb3_teacher,
     load_teacher,
     scripted_teacher,
+    shipped_below_band_teachers,
     shipped_trained_teachers,
+    ships_below_band,
     teacher_cache_dir,
     teacher_path,
     train_teacher,
@@ -210,14 +213,32 @@ _MUJOCO_TEACHERS = {"InvertedPendulum", "Hopper", "HalfCheetah"}
     ],
 )
 def test_committed_trained_teacher_in_band(name: str) -> None:
-    # every teacher the shipped results.json says passed its band ships, and still passes it
+    # every teacher the shipped results.json says ships is there, and still reaches its band
+    # (or, shipped below it, its floor)
     directory = committed_teacher_dir()
     assert directory is not None
     path = directory / f"{name}.zip"
     assert path.is_file(), path
     model = load_sb3_teacher(path, name)
     result = evaluate(model, name, n_episodes=N_EPISODES, n_envs=N_ENVS)
-    assert result.mean_return >= TEACHER_BANDS[name], result.mean_return
+    below = shipped_below_band_teachers()
+    threshold = BELOW_BAND_FLOORS[name] if name in below else TEACHER_BANDS[name]
+    assert result.mean_return >= threshold, result.mean_return
+    if name in below:
+        assert ships_below_band(name, below[name])
+
+
+def test_a_teacher_ships_below_its_band_only_above_its_envs_floor() -> None:
+    floor, band = BELOW_BAND_FLOORS["Hopper"], TEACHER_BANDS["Hopper"]
+    assert floor < band
+    assert ships_below_band("Hopper", floor)
+    assert ships_below_band("Hopper", band - 1.0)
+    assert not ships_below_band("Hopper", floor - 1.0)  # below the floor: not shipped
+    assert not ships_below_band("Hopper", band)  # in band: shipped, but not below it
+    assert not ships_below_band("CartPole-v1", 499.0)  # no floor: only in band
+    # the teachers shipped below their band are exactly the flagged ones with a floor
+    assert set(shipped_below_band_teachers()) <= set(BELOW_BAND_FLOORS)
+    assert set(shipped_below_band_teachers()) <= shipped_trained_teachers()
 
 
 # --------------------------------------------------------------------------------------------

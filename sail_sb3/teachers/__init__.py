@@ -13,7 +13,10 @@ Two kinds of teacher are available:
   (:data:`TEACHER_CONFIGS`, :func:`train_teacher`; PPO, DQN or SAC). Trained zips are looked
   up in the cache directory (:func:`teacher_cache_dir`) and then among the teachers shipped
   with the package (``sail_sb3/data/teachers``, package data: in the wheel too), and loaded
-  with the class of their own algorithm (:func:`teacher_algorithm`).
+  with the class of their own algorithm (:func:`teacher_algorithm`). A trained teacher ships
+  when it reached its band, or, for the envs of :data:`BELOW_BAND_FLOORS` (Hopper), a lower
+  floor: :func:`load_teacher` then warns that it is below the band
+  (:func:`shipped_below_band_teachers`).
 
 Saved zips load on both supported stacks (gymnasium 0.29 / SB3 2.2 and gymnasium 1.x / SB3
 2.9) whichever stack saved them: :func:`load_sb3_teacher` replaces every pickled object that
@@ -35,7 +38,13 @@ from typing import Any, Literal
 from sail_sb3.common.compat import canonical_env_name, resolve_env_id
 from sail_sb3.common.zoo import LinearSchedule
 from sail_sb3.envs.pixels import PIXEL_STATE_ENVS, StateTeacher
-from sail_sb3.teachers.recipes import TEACHER_BANDS, TEACHER_CONFIGS, TeacherConfig
+from sail_sb3.teachers.recipes import (
+    BELOW_BAND_FLOORS,
+    TEACHER_BANDS,
+    TEACHER_CONFIGS,
+    TeacherConfig,
+    ships_below_band,
+)
 from sail_sb3.teachers.scripted import (
     _SCRIPTED,
     MINIGRID_PREFIX,
@@ -54,6 +63,7 @@ from sail_sb3.teachers.trained import (
     committed_teacher_dir,
     load_sb3_teacher,
     obs_normalization_path,
+    shipped_below_band_teachers,
     shipped_trained_teachers,
     teacher_algorithm,
     teacher_cache_dir,
@@ -63,6 +73,7 @@ from sail_sb3.teachers.trained import (
 )
 
 __all__ = [
+    "BELOW_BAND_FLOORS",
     "OBS_NORMALIZATION_SUFFIX",
     "SB3_ALGOS",
     "SHIPPED_TEACHER_DIR",
@@ -81,7 +92,9 @@ __all__ = [
     "load_teacher",
     "obs_normalization_path",
     "scripted_teacher",
+    "shipped_below_band_teachers",
     "shipped_trained_teachers",
+    "ships_below_band",
     "teacher_algorithm",
     "teacher_cache_dir",
     "teacher_path",
@@ -188,6 +201,16 @@ def load_teacher(
     candidates = _trained_candidates(name, cache_dir)
     for candidate in candidates:
         if candidate.is_file():
+            below = shipped_below_band_teachers()
+            if name in below and candidate.parent.resolve() == SHIPPED_TEACHER_DIR.resolve():
+                warnings.warn(
+                    f"the shipped {name} teacher is below its band: mean return "
+                    f"{below[name]:,.0f} on the held-out episodes against the band "
+                    f"{TEACHER_BANDS[name]:,.0f} (rl-zoo3's agents); P is measured against this "
+                    "teacher (benchmarks/teachers/README.md)",
+                    UserWarning,
+                    stacklevel=2,
+                )
             return load_sb3_teacher(candidate, env_id)
     if train_if_missing and name in TEACHER_CONFIGS:
         return train_teacher(env_id, cache_dir=cache_dir)

@@ -34,6 +34,7 @@ __all__ = [
     "ObsNormalizedTeacher",
     "load_sb3_teacher",
     "obs_normalization_path",
+    "shipped_below_band_teachers",
     "shipped_trained_teachers",
     "teacher_algorithm",
     "teacher_cache_dir",
@@ -337,18 +338,36 @@ def teacher_cache_dir(cache_dir: str | os.PathLike[str] | None = None) -> Path:
 SHIPPED_TEACHER_DIR = Path(__file__).resolve().parent.parent / "data" / "teachers"
 
 
-def shipped_trained_teachers() -> set[str]:
-    """Canonical names of the envs whose trained teacher ships with the package (those that
-    reached their band, as the shipped ``results.json`` records)."""
+def _shipped_entries() -> dict[str, dict[str, Any]]:
+    """The ``trained`` entries of the shipped ``results.json`` that ship (those that reached
+    their band, or a floor of :data:`~sail_sb3.teachers.recipes.BELOW_BAND_FLOORS`: their
+    ``shipped`` field; older entries without it ship when they ``passed``)."""
     path = SHIPPED_TEACHER_DIR / "results.json"
     try:
         envs = json.loads(path.read_text(encoding="utf-8")).get("envs", {})
     except (OSError, ValueError):
-        return set()
+        return {}
+    shipped = {}
+    for name, entry in envs.items():
+        trained = entry.get("trained")
+        if isinstance(trained, dict) and trained.get("shipped", trained.get("passed")):
+            shipped[name] = trained
+    return shipped
+
+
+def shipped_trained_teachers() -> set[str]:
+    """Canonical names of the envs whose trained teacher ships with the package (as the
+    shipped ``results.json`` records: reached its band, or is shipped below it)."""
+    return set(_shipped_entries())
+
+
+def shipped_below_band_teachers() -> dict[str, float]:
+    """The shipped trained teachers below their band: canonical name -> mean return on the
+    held-out evaluation episodes (``results.json``)."""
     return {
-        name
-        for name, entry in envs.items()
-        if isinstance(entry.get("trained"), dict) and entry["trained"].get("passed")
+        name: float(entry["mean_return"])
+        for name, entry in _shipped_entries().items()
+        if entry.get("below_band")
     }
 
 
