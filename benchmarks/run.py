@@ -46,8 +46,8 @@ Profiles:
   own 1-10 M steps, so never called their own), with rl-zoo3's Pendulum PPO settings as their
   generator. About 9 hours on 2 workers (``CONTINUOUS_ESTIMATE``): run subsets with
   ``--algos``/``--seeds``; the file resumes.
-* ``mujoco``: Hopper and HalfCheetah (``mujoco`` extra) with rl-zoo3's PPO teachers (trained
-  on normalised observations); SAIL at 4 and 25 trajectories, 1M env steps; BCO; BC with
+* ``mujoco``: Hopper and HalfCheetah (``mujoco`` extra) with PPO teachers trained here (on
+  normalised observations; Hopper's below its band); SAIL at 4 and 25 trajectories, 1M env steps; BCO; BC with
   actions; 3 seeds, 100 held-out episodes (``MUJOCO_ESTIMATE``: about 7.5 hours on 2
   workers). GAIL/GAIfO are not in it yet (their PPO generator has no ``VecNormalize``).
 """
@@ -70,7 +70,7 @@ ALGOS = ("sail", "iupe", "bco", "gaifo", "bc", "gail")
 NEEDS_IMITATION = ("gaifo", "bc", "gail")
 ENVS = ("CartPole-v1", "MountainCar-v0", "Acrobot-v1", "LunarLander")
 #: Continuous-control environments of the ``continuous`` profile: classic control, Box2D and
-#: MuJoCo's InvertedPendulum (the ``mujoco`` extra; Hopper and HalfCheetah have no teacher yet).
+#: MuJoCo's InvertedPendulum (the ``mujoco`` extra; Hopper and HalfCheetah: ``mujoco`` profile).
 CONTINUOUS_ENVS = (
     "Pendulum-v1",
     "MountainCarContinuous-v0",
@@ -379,8 +379,8 @@ IMAGES_ESTIMATE = "see benchmarks/README.md: run subsets with --algos/--envs/--s
 
 #: MuJoCo locomotion (the ``mujoco`` extra) with rl-zoo3's PPO teachers, trained here on
 #: normalised observations (``sail_sb3.teachers.recipes``, ``benchmarks/teachers/README.md``).
-#: HalfCheetah's ships; Hopper's first run missed its band and is not shipped, so Hopper's
-#: cells need ``sail-sb3 teacher --env Hopper --kind trained --train`` first.
+#: Both ship; Hopper's is below its band (1,552 against 2,300: ``BELOW_BAND_FLOORS``), and P on
+#: Hopper is measured against it.
 MUJOCO_ENVS = ("Hopper", "HalfCheetah")
 
 #: GAIL/GAIfO's generator on MuJoCo: imitation's own tuned configuration for GAIL on

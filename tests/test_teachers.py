@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import warnings
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from sail_sb3.common.compat import make_env, mujoco_available, resolve_env_id
 from sail_sb3.evaluation import EVAL_SEED, evaluate
 from sail_sb3.teachers import (
     BELOW_BAND_FLOORS,
+    SHIPPED_TEACHER_DIR,
     TEACHER_BANDS,
     TEACHER_CONFIGS,
     TEACHER_DIR_ENV_VAR,
@@ -239,6 +241,26 @@ def test_a_teacher_ships_below_its_band_only_above_its_envs_floor() -> None:
     # the teachers shipped below their band are exactly the flagged ones with a floor
     assert set(shipped_below_band_teachers()) <= set(BELOW_BAND_FLOORS)
     assert set(shipped_below_band_teachers()) <= shipped_trained_teachers()
+
+
+@requires_mujoco
+def test_load_teacher_warns_when_the_shipped_teacher_is_below_its_band(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    below = shipped_below_band_teachers()
+    assert set(below) == {"Hopper"}, below  # results.json: 1,552 against the 2,300 band
+    assert BELOW_BAND_FLOORS["Hopper"] <= below["Hopper"] < TEACHER_BANDS["Hopper"]
+    monkeypatch.setenv(TEACHER_DIR_ENV_VAR, str(tmp_path))  # an empty cache: the shipped zip
+    with pytest.warns(UserWarning, match="shipped Hopper teacher is below its band"):
+        teacher = load_teacher("Hopper", kind="trained")
+    obs, _ = make_env("Hopper").reset(seed=0)
+    assert teacher.predict(obs, deterministic=True)[0].shape == (3,)
+    # the same files in the cache are the user's own teacher: nothing to warn about
+    for name in ("Hopper.zip", "Hopper.obs_norm.json"):
+        shutil.copy(SHIPPED_TEACHER_DIR / name, tmp_path / name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_teacher("Hopper", kind="trained")
 
 
 # --------------------------------------------------------------------------------------------
