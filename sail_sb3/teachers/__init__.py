@@ -201,8 +201,9 @@ def load_teacher(
     candidates = _trained_candidates(name, cache_dir)
     for candidate in candidates:
         if candidate.is_file():
-            below = shipped_below_band_teachers()
-            if name in below and candidate.parent.resolve() == SHIPPED_TEACHER_DIR.resolve():
+            shipped = candidate.parent.resolve() == SHIPPED_TEACHER_DIR.resolve()
+            below = shipped_below_band_teachers() if shipped else {}
+            if name in below:
                 warnings.warn(
                     f"the shipped {name} teacher is below its band: mean return "
                     f"{below[name]:,.0f} on the held-out episodes against the band "
