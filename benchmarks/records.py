@@ -14,6 +14,7 @@ import json
 import os
 import subprocess
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -132,3 +133,31 @@ def load_records(path: Path) -> list[dict[str, Any]]:
 def finished_keys(path: Path) -> set[str]:
     """Keys of the cells already recorded in ``path``."""
     return {r["key"] for r in load_records(path)}
+
+
+def reusable(record: Mapping[str, Any]) -> bool:
+    """Whether a record may stand for its cell: it carries the commit of the code that made
+    it (older records do not reproduce on current code)."""
+    code = record.get("code")
+    return isinstance(code, Mapping) and bool(code.get("commit"))
+
+
+def stale_path(out: Path) -> Path:
+    """Where :func:`retire_stale` moves the records of ``out`` that may not be reused."""
+    return out.with_name(f"{out.stem}.stale.jsonl")
+
+
+def retire_stale(out: Path) -> int:
+    """Move the records of ``out`` without a code commit to :func:`stale_path`, so that their
+    cells run again; returns how many. ``out`` is rewritten whole (temporary file, then
+    rename); call it before any cell runs."""
+    records = load_records(out)
+    stale = [r for r in records if not reusable(r)]
+    if not stale:
+        return 0
+    with stale_path(out).open("a") as f:
+        f.writelines(json.dumps(r) + "\n" for r in stale)
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_text("".join(json.dumps(r) + "\n" for r in records if reusable(r)))
+    os.replace(tmp, out)
+    return len(stale)

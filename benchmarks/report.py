@@ -13,7 +13,10 @@ Writes a Markdown report with
   ``curve``), and D accuracy / G loss over env steps where recorded.
 
 Every number in the report is computed from the JSONL records, except those of
-:data:`PAPER`, which are copied from the paper.
+:data:`PAPER`, which are copied from the paper. Cells whose records were retired to
+``<results>.stale.jsonl`` (made before records carried their commit; ``benchmarks.run``
+re-runs them) and not yet re-run are reported from the stale records, marked †, so a table
+never loses a cell while a grid is being regenerated.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.harness import RESULTS_DIR, first_reaching, load_records
-from benchmarks.records import code_version, same_code
+from benchmarks.records import code_version, same_code, stale_path
 from sail_sb3.common.compat import canonical_env_name
 from sail_sb3.evaluation import performance
 
@@ -537,9 +540,16 @@ def plots(
     return written
 
 
+def report_records(results: Path) -> list[dict[str, Any]]:
+    """The records of ``results``, and those of its stale file whose cells it lacks."""
+    records = load_records(results)
+    keys = {r["key"] for r in records}
+    return records + [r for r in load_records(stale_path(results)) if r["key"] not in keys]
+
+
 def render(results: Path, out: Path) -> str:
     """Write the report (and its PNGs next to it); returns the Markdown."""
-    records = load_records(results)
+    records = report_records(results)
     if not records:
         raise SystemExit(f"no records in {results}: run `python -m benchmarks.run` first")
     out.parent.mkdir(parents=True, exist_ok=True)

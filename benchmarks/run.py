@@ -19,20 +19,21 @@ long-budget`` or ``all`` also ``long-budget`` (the paper profile: 500k env steps
 LunarLander; the report's "end of curve" column says whether a curve flattened). ``bco`` uses
 only its random phase (``|A| x 5000`` steps), ``bc`` no env steps.
 
-Every cell is one JSONL record (see ``benchmarks.harness.run_cell``); finished cells are
-skipped on re-run, so an interrupted grid resumes. Render the tables and plots with
-``python -m benchmarks.report``.
+Every cell is one JSONL record (see ``benchmarks.harness.run_cell``) naming the commit of the
+code that made it; finished cells are skipped on re-run, so an interrupted grid resumes.
+Records without a commit (made before records carried one) do not reproduce on current code:
+they are moved to ``<out>.stale.jsonl`` and their cells run again (``--keep-stale`` keeps
+them). Render the tables and plots with ``python -m benchmarks.report``.
 
 Profiles:
 
 * ``smoke``: tiny budgets, 1 seed, CartPole + Acrobot, 5 trajectories, 10 evaluation
   episodes; end to end in about a minute on one core (checks the plumbing, not quality).
-* ``paper``: the paper's protocol, sized for a 2-core machine in about 90 minutes (144 cells,
-  estimated ~95 min with ``--workers 2``, measured ~99; see ``PAPER_ESTIMATE``): 4 envs, 3 seeds
-  (the paper's 5 would take ~160 min), 100 held-out evaluation episodes; Table I at 25
-  trajectories for every algorithm, Table II for SAIL at 1, 25, 50, 75, 100; SAIL/IUPE get
+* ``paper``: the paper's protocol: 4 envs, 5 seeds as the paper's, 100 held-out evaluation
+  episodes (240 cells; about 165 min with ``--workers 2``, see ``PAPER_ESTIMATE``); Table I at
+  25 trajectories for every algorithm, Table II for SAIL at 1, 25, 50, 75, 100; SAIL/IUPE get
   30k env steps (60k on LunarLander), GAIL/GAIfO the same (equal-budget) and 80k (120k)
-  (own-budget).
+  (own-budget). ``--seeds 3`` is the profile at 60 % of the cost.
 * ``images``: image observations (issue "Learning from video"): MovingDot-v0,
   PixelMiniGrid-Empty-6x6-v0, PixelMiniGrid-DoorKey-5x5-v0 and PixelCartPole-v1, 25 teacher
   trajectories (recorded frames), 5 seeds, 100 held-out episodes; SAIL/IUPE/BCO with
@@ -47,9 +48,9 @@ Profiles:
   generator. About 9 hours on 2 workers (``CONTINUOUS_ESTIMATE``): run subsets with
   ``--algos``/``--seeds``; the file resumes.
 * ``mujoco``: Hopper and HalfCheetah (``mujoco`` extra) with PPO teachers trained here (on
-  normalised observations; Hopper's below its band); SAIL at 4 and 25 trajectories, 1M env steps; BCO; BC with
-  actions; 3 seeds, 100 held-out episodes (``MUJOCO_ESTIMATE``: about 7.5 hours on 2
-  workers). GAIL/GAIfO are not in it yet (their PPO generator has no ``VecNormalize``).
+  normalised observations; Hopper's below its band); SAIL at 4 and 25 trajectories, 1M env
+  steps; BCO; BC with actions; 3 seeds, 100 held-out episodes (``MUJOCO_ESTIMATE``: about 7.5
+  hours on 2 workers). GAIL/GAIfO are not in it yet (their PPO generator has no ``VecNormalize``).
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ from typing import Any
 
 from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
+from benchmarks.records import retire_stale, reusable, stale_path
 from sail_sb3.common.compat import canonical_env_name, imitation_available
 from sail_sb3.teachers import auto_teacher_kind
 
@@ -201,7 +203,7 @@ PROFILES: dict[str, Profile] = {
     "paper": Profile(
         envs=ENVS,
         algos=ALGOS,
-        seeds=3,
+        seeds=5,
         demos=(1, 25, 50, 75, 100),
         baseline_demos=(25,),
         lfo_budget={
@@ -247,7 +249,8 @@ PROFILES: dict[str, Profile] = {
 #: demonstration collection and reference evaluation in the main process: about 95 minutes.
 #: Measured: the 144 cells' summed wall time was 11,904 s (about 99 minutes on 2 workers, run
 #: while other jobs shared the cores), see benchmarks/README.md.
-PAPER_ESTIMATE = "144 cells, about 95 minutes with --workers 2 (measured: ~99)"
+#: At 5 seeds (the profile's default since) 240 cells: 5/3 of that.
+PAPER_ESTIMATE = "240 cells, about 165 minutes with --workers 2"
 
 #: pi for continuous control, chosen during this profile's first runs (and not separated from
 #: seed noise): 2 x 64 after one SAIL Pendulum run with the paper's 2 x 32 reached P 0.80
@@ -606,6 +609,13 @@ def main(argv: list[str] | None = None) -> int:
         "go on top of the profile's, for the --algos cells of the file's algorithm "
         "(sail.yml: sail); the cells get the variant label 'tuned'",
     )
+    parser.add_argument(
+        "--keep-stale",
+        action="store_true",
+        help="keep the records of --out that carry no code commit (made before records "
+        "named the code that made them) and skip their cells; by default they are moved to "
+        "<out>.stale.jsonl and their cells run again on this code",
+    )
     add_executor_args(parser)
     args = parser.parse_args(argv)
 
@@ -664,10 +674,16 @@ def main(argv: list[str] | None = None) -> int:
         "grid.jsonl" if args.profile == "paper" else f"grid-{args.profile}.jsonl"
     )
     if args.dry_run:
+        done = {r["key"] for r in load_records(out) if args.keep_stale or reusable(r)}
         for c in cells:
-            print(c.key, json.dumps(dict(c.kwargs)))
-        print(f"{len(cells)} cells -> {out}")
+            print(c.key, json.dumps(dict(c.kwargs)), *(["(recorded)"] if c.key in done else []))
+        todo = sum(c.key not in done for c in cells)
+        print(f"{len(cells)} cells -> {out} ({todo} to run)")
         return 0
+    if not args.keep_stale:
+        moved = retire_stale(out)
+        if moved:
+            print(f"{moved} record(s) without a code commit moved to {stale_path(out)}; re-running")
     run_cells(cells, out, executor=executor_from_args(args))
     print(f"{len(load_records(out))} records in {out}")
     return 0

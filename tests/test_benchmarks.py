@@ -15,6 +15,7 @@ import pytest
 
 from benchmarks import report, run
 from benchmarks.harness import Cell, finished_keys, load_records, prepare, run_cells
+from benchmarks.records import stale_path
 from sail_sb3.common.compat import imitation_available
 from tests.conftest import requires_imitation
 
@@ -58,6 +59,64 @@ def test_rerun_skips_finished_cells(smoke) -> None:
     argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", ALGOS, "--workers", "1"]
     assert run.main([*argv, "--out", str(smoke)]) == 0
     assert _lines(smoke) == before
+
+
+def _without_commit(src: Path, dst: Path, algo: str) -> dict:
+    """Copy the records of ``src`` to ``dst``, the ``algo`` one as an old record (no ``code``)."""
+    records = load_records(src)
+    old = next(r for r in records if r["algo"] == algo)
+    old = {k: v for k, v in old.items() if k != "code"}
+    lines = [json.dumps(old if r["key"] == old["key"] else r) + "\n" for r in records]
+    dst.write_text("".join(lines))
+    return old
+
+
+def test_a_record_without_a_commit_is_retired_and_its_cell_run_again(smoke, tmp_path) -> None:
+    out = tmp_path / "grid.jsonl"
+    old = _without_commit(smoke, out, "bco")
+    argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", ALGOS, "--workers", "1"]
+    assert run.main([*argv, "--out", str(out), "--keep-stale"]) == 0
+    kept = next(r for r in load_records(out) if r["key"] == old["key"])
+    assert "code" not in kept  # kept, and its cell not run again
+    assert not stale_path(out).exists()
+    assert run.main([*argv, "--out", str(out)]) == 0
+    assert [r["key"] for r in load_records(stale_path(out))] == [old["key"]]
+    records = load_records(out)
+    assert sorted(r["key"] for r in records) == sorted(r["key"] for r in load_records(smoke))
+    rerun = next(r for r in records if r["key"] == old["key"])
+    assert rerun["code"]["commit"]  # made again, by this code
+
+
+def test_dry_run_counts_records_without_a_commit_as_to_run(smoke, tmp_path, capsys) -> None:
+    out = tmp_path / "grid.jsonl"
+    _without_commit(smoke, out, "bco")
+    argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", ALGOS, "--dry-run"]
+    capsys.readouterr()
+    assert run.main([*argv, "--out", str(out)]) == 0
+    assert capsys.readouterr().out.splitlines()[-1].endswith("(1 to run)")
+    assert run.main([*argv, "--out", str(out), "--keep-stale"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1].endswith("(0 to run)")
+
+
+def test_report_fills_cells_not_yet_rerun_from_the_stale_file(smoke, tmp_path) -> None:
+    out = tmp_path / "grid.jsonl"
+    old = _without_commit(smoke, out, "bco")
+    records = load_records(out)
+    stale = stale_path(out)
+    stale.write_text(json.dumps(old) + "\n")
+    out.write_text("".join(json.dumps(r) + "\n" for r in records if r["key"] != old["key"]))
+    assert sorted(r["key"] for r in report.report_records(out)) == sorted(r["key"] for r in records)
+    md = tmp_path / "report.md"
+    assert report.main(["--results", str(out), "--out", str(md)]) == 0
+    text = md.read_text()
+    bco = [line for line in text.splitlines() if line.startswith("| BCO |")]
+    assert bco and all("†" in line for line in bco)  # reported, marked as other code
+    assert "unknown (made before records carried their commit) | 1 |" in text
+    # a cell both files hold is reported from the main file only
+    stale.write_text(json.dumps(old) + "\n" + json.dumps({**old, "p": -9.0}) + "\n")
+    out.write_text("".join(json.dumps(r) + "\n" for r in records))
+    kept = [r for r in report.report_records(out) if r["key"] == old["key"]]
+    assert kept == [next(r for r in records if r["key"] == old["key"])]
 
 
 def _tiny_bco_cell() -> Cell:

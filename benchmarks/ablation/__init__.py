@@ -69,9 +69,6 @@ from benchmarks.ablation.grid import (
     parse_label,
     parse_variants,
     record_label,
-    retire_stale,
-    reusable,
-    stale_path,
     wall_times,
 )
 from benchmarks.ablation.report import (
@@ -82,6 +79,7 @@ from benchmarks.ablation.report import (
     group_rows,
     render_report,
 )
+from benchmarks.records import retire_stale, reusable, stale_path
 
 __all__ = [
     "DEFAULT_OUT",

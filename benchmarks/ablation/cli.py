@@ -19,13 +19,11 @@ from benchmarks.ablation.grid import (
     dry_run,
     parse_envs,
     parse_variants,
-    retire_stale,
-    reusable,
-    stale_path,
 )
 from benchmarks.ablation.report import render_report
 from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import RESULTS_DIR, load_records, run_cells
+from benchmarks.records import retire_stale, reusable, stale_path
 from sail_sb3.common.compat import canonical_env_name
 
 

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import statistics
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from benchmarks.harness import RESULTS_DIR, Cell, load_records
+from benchmarks.records import reusable
 from benchmarks.run import (
     _SMOKE_LFO,
     CONTINUOUS_ENVS,
@@ -344,33 +344,6 @@ def build_cells(
                         )
                         cells.append(((b, seed), cell))
     return [c for _, c in sorted(cells, key=lambda t: t[0])]  # stable within (budget, seed)
-
-
-def reusable(record: Mapping[str, Any]) -> bool:
-    """Whether a record may stand for its cell: it carries the commit of the code that made
-    it (older records do not reproduce on current code)."""
-    code = record.get("code")
-    return isinstance(code, Mapping) and bool(code.get("commit"))
-
-
-def stale_path(out: Path) -> Path:
-    """Where :func:`retire_stale` moves the records of ``out`` that may not be reused."""
-    return out.with_name(f"{out.stem}.stale.jsonl")
-
-
-def retire_stale(out: Path) -> int:
-    """Move the records of ``out`` without a code commit to :func:`stale_path`; returns how
-    many. ``out`` is rewritten whole (temporary file, then rename) before any cell runs."""
-    records = load_records(out)
-    stale = [r for r in records if not reusable(r)]
-    if not stale:
-        return 0
-    with stale_path(out).open("a") as f:
-        f.writelines(json.dumps(r) + "\n" for r in stale)
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text("".join(json.dumps(r) + "\n" for r in records if reusable(r)))
-    os.replace(tmp, out)
-    return len(stale)
 
 
 # --------------------------------------------------------------------------- cost estimate
