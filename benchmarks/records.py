@@ -14,13 +14,16 @@ import json
 import os
 import subprocess
 import warnings
-from collections.abc import Mapping
+from collections import Counter
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 #: What counts as "the code" of a record (the results being written do not): a commit that
-#: changed only other files (results, docs, tests) makes the same numbers.
+#: changed only other files (results, docs, tests) makes the same numbers. The modules that
+#: only read records (the reports, their statistics, this bookkeeping) are not the code of a
+#: record either: changing how a table is rendered does not change a run's P.
 CODE_PATHS = (
     "sail_sb3",
     "benchmarks",
@@ -28,6 +31,10 @@ CODE_PATHS = (
     "requirements",
     ":(exclude)benchmarks/results",
     ":(exclude,glob)**/*.md",
+    ":(exclude)benchmarks/records.py",
+    ":(exclude)benchmarks/report.py",
+    ":(exclude)benchmarks/stats.py",
+    ":(exclude)benchmarks/ablation/report.py",
 )
 
 
@@ -75,6 +82,16 @@ def same_code(commit: str | None, other: str | None, repo: Path = REPO_ROOT) -> 
     except (OSError, subprocess.SubprocessError):
         return False
     return diff.returncode == 0
+
+
+def version_counts(records: Iterable[Mapping[str, Any]]) -> dict[str, Counter[str]]:
+    """Per entry of the records' ``versions`` (python, torch, cpu, ...), how many records had
+    each value, in the order the entries first appear."""
+    counts: dict[str, Counter[str]] = {}
+    for r in records:
+        for k, v in (r.get("versions") or {}).items():
+            counts.setdefault(k, Counter())[str(v)] += 1
+    return counts
 
 
 def failures_path(out: Path) -> Path:

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.harness import RESULTS_DIR, first_reaching, load_records
-from benchmarks.records import code_version, same_code, stale_path
+from benchmarks.records import code_version, same_code, stale_path, version_counts
 from sail_sb3.common.compat import canonical_env_name
 from sail_sb3.evaluation import performance
 
@@ -178,6 +178,24 @@ def provenance(records: list[dict[str, Any]], commit: str | None) -> list[str]:
         "|---|---|",
     ]
     lines += [f"| {tag} | {n} |" for tag, n in counts.most_common()]
+    return lines
+
+
+def versions_lines(records: list[dict[str, Any]], commit: str | None) -> list[str]:
+    """One Markdown bullet per ``versions`` entry: each value with its runs, and how many of
+    them other code made (the same seed on another CPU or library version is another run)."""
+    other: dict[str, Counter[str]] = {}
+    for r in records:
+        if not made_by(r, commit):
+            for k, v in (r.get("versions") or {}).items():
+                other.setdefault(k, Counter())[str(v)] += 1
+    lines = []
+    for key, counts in version_counts(records).items():
+        values = []
+        for value, n in counts.most_common():
+            m = other.get(key, Counter())[value]
+            values.append(f"`{value}` ({n} runs" + (f", {m} †)" if m else ")"))
+        lines.append(f"* {key}: " + ", ".join(values))
     return lines
 
 
@@ -564,7 +582,6 @@ def render(results: Path, out: Path) -> str:
         plot_lines = [f"![{p.stem}]({p.name})" for p in pngs]
     except ImportError:  # matplotlib is optional (installed on the compat stack)
         plot_lines = ["matplotlib is not installed: no plots (`pip install matplotlib`)."]
-    versions = records[-1].get("versions", {})
     by_env: dict[str, set[str]] = {}
     for r in records:
         by_env.setdefault(canonical_env_name(r["env"]), set()).add(r["teacher"])
@@ -632,7 +649,9 @@ def render(results: Path, out: Path) -> str:
         "",
         *provenance(records, commit),
         "",
-        f"Versions (last record): `{versions}`",
+        "Hardware and versions (runs per value, † = made by other code than this commit):",
+        "",
+        *versions_lines(records, commit),
         "",
     ]
     md = "\n".join(text)

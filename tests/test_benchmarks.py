@@ -112,6 +112,9 @@ def test_report_fills_cells_not_yet_rerun_from_the_stale_file(smoke, tmp_path) -
     bco = [line for line in text.splitlines() if line.startswith("| BCO |")]
     assert bco and all("†" in line for line in bco)  # reported, marked as other code
     assert "unknown (made before records carried their commit) | 1 |" in text
+    # the versions are counted over all runs, with those of other code marked
+    python = next(line for line in text.splitlines() if line.startswith("* python: "))
+    assert python.endswith(f"({len(records)} runs, 1 †)")
     # a cell both files hold is reported from the main file only
     stale.write_text(json.dumps(old) + "\n" + json.dumps({**old, "p": -9.0}) + "\n")
     out.write_text("".join(json.dumps(r) + "\n" for r in records))

@@ -385,6 +385,44 @@ def test_a_two_node_cluster_runs_cells_on_both_nodes(tmp_path: Path, ray) -> Non
             node.wait(timeout=60)
 
 
+def test_only_changes_to_the_code_that_runs_cells_make_other_code(tmp_path) -> None:
+    from benchmarks.records import same_code
+
+    def git(*args: str) -> str:
+        cmd = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args]
+        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
+
+    def commit(path: str, text: str) -> str:
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / path).write_text(text)
+        git("add", "-A")
+        git("commit", "-q", "-m", path)
+        return git("rev-parse", "HEAD")
+
+    git("init", "-q")
+    files = ("sail_sb3/sail.py", "benchmarks/harness.py", "benchmarks/report.py")
+    for path in files + ("benchmarks/records.py", "benchmarks/results/grid.jsonl"):
+        base = commit(path, "v1\n")
+    # reading and rendering records, the records themselves and docs make the same numbers
+    renders = [
+        commit(p, "v2\n")
+        for p in (
+            "benchmarks/report.py",
+            "benchmarks/records.py",
+            "benchmarks/stats.py",
+            "benchmarks/ablation/report.py",
+            "benchmarks/results/grid.jsonl",
+            "benchmarks/README.md",
+        )
+    ]
+    assert all(same_code(base, c, repo=tmp_path) for c in renders)
+    # the library, the harness and the package metadata do not
+    for path in ("benchmarks/harness.py", "sail_sb3/sail.py", "pyproject.toml"):
+        later = commit(path, "v3\n")
+        assert not same_code(renders[-1], later, repo=tmp_path), path
+        renders[-1] = later
+
+
 def test_the_report_marks_runs_made_by_other_code() -> None:
     from benchmarks.records import same_code
     from benchmarks.report import made_by, provenance

@@ -21,6 +21,7 @@ from benchmarks.ablation.grid import (
     AblationProfile,
     parse_label,
 )
+from benchmarks.records import version_counts
 from sail_sb3.common.compat import canonical_env_name
 
 
@@ -94,11 +95,7 @@ def _steps(n: int) -> str:
 
 def _versions(records: Sequence[Mapping[str, Any]]) -> list[str]:
     """Distinct hardware/versions and code commits of ``records``, one Markdown bullet each."""
-    seen: dict[str, set[str]] = {}
-    for r in records:
-        for k, v in (r.get("versions") or {}).items():
-            seen.setdefault(k, set()).add(str(v))
-    lines = [f"* {k}: {', '.join(sorted(v))}" for k, v in seen.items()]
+    lines = [f"* {k}: {', '.join(sorted(v))}" for k, v in version_counts(records).items()]
     commits: dict[str, int] = {}
     for r in records:
         code = r.get("code") or {}
