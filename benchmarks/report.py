@@ -184,11 +184,7 @@ def provenance(records: list[dict[str, Any]], commit: str | None) -> list[str]:
 def versions_lines(records: list[dict[str, Any]], commit: str | None) -> list[str]:
     """One Markdown bullet per ``versions`` entry: each value with its runs, and how many of
     them other code made (the same seed on another CPU or library version is another run)."""
-    other: dict[str, Counter[str]] = {}
-    for r in records:
-        if not made_by(r, commit):
-            for k, v in (r.get("versions") or {}).items():
-                other.setdefault(k, Counter())[str(v)] += 1
+    other = version_counts(r for r in records if not made_by(r, commit))
     lines = []
     for key, counts in version_counts(records).items():
         values = []
