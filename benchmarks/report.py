@@ -247,6 +247,27 @@ def _envs(records: list[dict[str, Any]]) -> list[str]:
     return [e for e in ENVS if e in present] + sorted(present - set(ENVS))
 
 
+def _long_budget_words(records: list[dict[str, Any]]) -> str:
+    """``; `long-budget`: ...`` naming its env steps per env, from the records ('' if none)."""
+    steps: dict[str, set[int]] = {}
+    for r in records:
+        if r["variant"] == "long-budget":
+            steps.setdefault(canonical_env_name(r["env"]), set()).add(int(r["timesteps"]))
+    if not steps:
+        return ""
+    per_env = ", ".join(f"{e} {'/'.join(_steps(t) for t in sorted(ts))}" for e, ts in steps.items())
+    return (
+        f"; `long-budget`: GAIL/GAIfO given far more env steps ({per_env}), to see where "
+        "they level off"
+    )
+
+
+def _runs(counts: list[int]) -> str:
+    """A row's runs: one number where every env has the same, else one per env in column
+    order (``5/2/2/1``), so a row filled unevenly is not read as fully seeded."""
+    return str(counts[0]) if len(set(counts)) == 1 else "/".join(map(str, counts))
+
+
 def table1(
     records: list[dict[str, Any]], n: int, commit: str | None = None
 ) -> tuple[list[str], list[str]]:
@@ -277,10 +298,10 @@ def table1(
     )
     p_of: dict[tuple[str, str, str], float] = {}
     for algo, variant in variants:
-        cells, runs = [], 0
+        cells, counts = [], []
         for e in envs:
             rs = groups.get((algo, variant, e, n), [])
-            runs = max(runs, len(rs))
+            counts.append(len(rs))
             aers, ps = [r["aer"] for r in rs], [r["p"] for r in rs]
             paper = PAPER["table1"].get(algo, {}).get(e)
             if rs:
@@ -291,7 +312,7 @@ def table1(
                 )
             else:
                 cells.append(f"- | - | {_fmt(paper[2]) if paper else '-'}")
-        lines.append(f"| {_label(algo, variant)} | {runs} | " + " | ".join(cells) + " |")
+        lines.append(f"| {_label(algo, variant)} | {_runs(counts)} | " + " | ".join(cells) + " |")
     words = []
     for e in envs:
         sail = p_of.get(("sail", "default", e))
@@ -592,7 +613,9 @@ def render(results: Path, out: Path) -> str:
         "(teacher - random) with the random and teacher returns measured by the same protocol. "
         "Paper columns are copied from the paper (`PAPER` in benchmarks/report.py), not "
         "measured. BC and GAIL learn from the teacher's actions; the others from observations "
-        "only. `equal-budget`: the env steps SAIL had; `own-budget`: the baseline's default.",
+        "only. `equal-budget`: the env steps SAIL had; `own-budget`: the baseline's default"
+        + _long_budget_words(records)
+        + ". `runs`: seeds per row, one number per env in column order where they differ.",
         "",
         f"## Table I: algorithms x environments ({n} trajectories)",
         "",

@@ -205,6 +205,19 @@ def test_report_keeps_budgets_of_one_variant_apart(smoke) -> None:
     assert any(row.startswith(f"| SAIL ({short}) |") for row in rows)
 
 
+def test_report_names_runs_per_env_where_a_row_is_filled_unevenly(smoke) -> None:
+    """A row with 2 seeds in one env and 1 in another says ``2/1``, not its largest count."""
+    sail = [r for r in load_records(smoke) if r["algo"] == "sail"]
+    assert len(sail) == 1
+    twice = [sail[0], {**sail[0], "seed": 1}]
+    other = [{**sail[0], "env": "Acrobot-v1", "env_id": "Acrobot-v1"}]
+    n = int(sail[0]["n_demos"])
+    rows, _ = report.table1(twice + other, n)
+    assert any(row.startswith("| SAIL | 2/1 |") for row in rows), rows
+    rows, _ = report.table1(twice + [{**r, "env": "Acrobot-v1"} for r in twice], n)
+    assert any(row.startswith("| SAIL | 2 |") for row in rows), rows
+
+
 def test_paper_grid_shape() -> None:
     profile = run.PROFILES["paper"]
     cells = run.build_cells(
