@@ -10,6 +10,8 @@ holds a half record after the driver resumes. Cells that failed are written to a
 
 from __future__ import annotations
 
+import ast
+import functools
 import json
 import os
 import subprocess
@@ -23,7 +25,9 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 #: What counts as "the code" of a record (the results being written do not): a commit that
 #: changed only other files (results, docs, tests) makes the same numbers. The modules that
 #: only read records (the reports, their statistics, this bookkeeping) are not the code of a
-#: record either: changing how a table is rendered does not change a run's P.
+#: record either: changing how a table is rendered does not change a run's P. Nor do the
+#: comments and docstrings of the Python files here: :func:`same_code` compares their syntax
+#: trees without them.
 CODE_PATHS = (
     "sail_sb3",
     "benchmarks",
@@ -68,20 +72,65 @@ def code_version(repo: Path = REPO_ROOT) -> dict[str, Any]:
 
 def same_code(commit: str | None, other: str | None, repo: Path = REPO_ROOT) -> bool:
     """Whether ``commit`` and ``other`` hold the same :data:`CODE_PATHS` (``False`` where
-    either is unknown or git cannot tell)."""
+    either is unknown or git cannot tell).
+
+    Python files that differ only in comments, docstrings or layout count as the same (their
+    syntax trees without docstrings are equal): such a change cannot move a record's numbers.
+    Any other difference, in a Python file or not, makes other code.
+    """
     if not commit or not other:
         return False
     if commit == other:
         return True
+    return _same_code(commit, other, str(repo))
+
+
+def _git(repo: str, *args: str) -> subprocess.CompletedProcess[str] | None:
     try:
-        diff = subprocess.run(
-            ["git", "-C", str(repo), "diff", "--quiet", commit, other, "--", *CODE_PATHS],
-            capture_output=True,
-            timeout=30,
+        return subprocess.run(
+            ["git", "-C", repo, *args], capture_output=True, text=True, timeout=30
         )
     except (OSError, subprocess.SubprocessError):
+        return None
+
+
+@functools.lru_cache(maxsize=256)
+def _same_code(commit: str, other: str, repo: str) -> bool:
+    diff = _git(repo, "diff", "--name-only", "-z", commit, other, "--", *CODE_PATHS)
+    if diff is None or diff.returncode != 0:
         return False
-    return diff.returncode == 0
+    for path in filter(None, diff.stdout.split("\0")):
+        if not path.endswith(".py"):
+            return False
+        trees = []
+        for rev in (commit, other):
+            blob = _git(repo, "show", f"{rev}:{path}")
+            if blob is None or blob.returncode != 0:  # added or removed
+                return False
+            trees.append(code_tree(blob.stdout))
+        if trees[0] is None or trees[0] != trees[1]:
+            return False
+    return True
+
+
+def code_tree(source: str) -> str | None:
+    """The syntax tree of Python ``source`` without its docstrings, as a string (comments and
+    layout are not in it); ``None`` where it does not parse."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError):
+        return None
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (
+            isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree)
 
 
 def version_counts(records: Iterable[Mapping[str, Any]]) -> dict[str, Counter[str]]:

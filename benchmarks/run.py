@@ -227,7 +227,8 @@ PROFILES: dict[str, Profile] = {
         # P 1.00 on CartPole only after ~210k steps when measured here; GAIfO and GAIL were
         # still rising on Acrobot and LunarLander at the end of them, report.md's "end of
         # curve"): 500k on classic control, 1M on LunarLander (imitation's own configs use
-        # ~1M+). About 35,000 core-seconds at 5 seeds (PPO ~1.4 ms per env step here).
+        # ~1M+). About 45,000 core-seconds at 5 seeds (measured on one core: 600-760 s per
+        # 500k cell, 2,270-2,600 s per 1M LunarLander cell).
         long_budget={
             "CartPole-v1": 500_000,
             "MountainCar-v0": 500_000,

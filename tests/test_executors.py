@@ -423,6 +423,44 @@ def test_only_changes_to_the_code_that_runs_cells_make_other_code(tmp_path) -> N
         renders[-1] = later
 
 
+def test_comments_and_docstrings_are_not_other_code(tmp_path) -> None:
+    from benchmarks.records import code_tree, same_code
+
+    def git(*args: str) -> str:
+        cmd = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args]
+        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
+
+    def commit(text: str) -> str:
+        (tmp_path / "sail_sb3").mkdir(exist_ok=True)
+        (tmp_path / "sail_sb3" / "lfo.py").write_text(text)
+        git("add", "-A")
+        git("commit", "-q", "-m", "x")
+        return git("rev-parse", "HEAD")
+
+    git("init", "-q")
+    base = commit('"""Module."""\n\n\ndef f(x):\n    """Doc."""\n    return x + 1  # one\n')
+    # a reworded comment, docstring, a removed docstring, another layout: the same numbers
+    reworded = commit(
+        '"""The module."""\n\ndef f(x):\n    """Other doc."""\n    return (x +\n  1)\n'
+    )
+    undocumented = commit("def f(x):\n    return x + 1\n")
+    assert same_code(base, reworded, repo=tmp_path)
+    assert same_code(base, undocumented, repo=tmp_path)
+    # code that runs is other code, a string constant included, and so is a broken file
+    for text in (
+        "def f(x):\n    return x + 2\n",
+        'def f(x):\n    s = "doc"\n    return x + 1\n',
+        "def f(x):\n    return x +\n",
+    ):
+        assert not same_code(base, commit(text), repo=tmp_path), text
+    assert code_tree("def f(:\n") is None
+    # an added or removed Python file is other code
+    (tmp_path / "sail_sb3" / "new.py").write_text('"""Only a docstring."""\n')
+    git("add", "-A")
+    git("commit", "-q", "-m", "new")
+    assert not same_code(undocumented, git("rev-parse", "HEAD"), repo=tmp_path)
+
+
 def test_the_report_marks_runs_made_by_other_code() -> None:
     from benchmarks.records import same_code
     from benchmarks.report import made_by, provenance
