@@ -17,7 +17,7 @@ import os
 import subprocess
 import warnings
 from collections import Counter
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -76,7 +76,10 @@ def same_code(commit: str | None, other: str | None, repo: Path = REPO_ROOT) -> 
 
     Python files that differ only in comments, docstrings or layout count as the same (their
     syntax trees without docstrings are equal): such a change cannot move a record's numbers.
-    Any other difference, in a Python file or not, makes other code.
+    So does a change to a ``benchmarks`` module that the modules running the grids' cells
+    (:data:`CELL_MODULES`) do not import at either commit (a probe script, the tuner): it
+    runs none of their cells. Any other difference, in a Python file or not, makes other code
+    (every file of the library ``sail_sb3`` included, imported or not).
     """
     if not commit or not other:
         return False
@@ -99,9 +102,15 @@ def _same_code(commit: str, other: str, repo: str) -> bool:
     diff = _git(repo, "diff", "--name-only", "-z", commit, other, "--", *CODE_PATHS)
     if diff is None or diff.returncode != 0:
         return False
+    imported: set[str] | None = None
     for path in filter(None, diff.stdout.split("\0")):
         if not path.endswith(".py"):
             return False
+        if path.startswith("benchmarks/"):
+            if imported is None:
+                imported = _cell_modules(commit, repo) | _cell_modules(other, repo)
+            if path not in imported:
+                continue
         trees = []
         for rev in (commit, other):
             blob = _git(repo, "show", f"{rev}:{path}")
@@ -111,6 +120,68 @@ def _same_code(commit: str, other: str, repo: str) -> bool:
         if trees[0] is None or trees[0] != trees[1]:
             return False
     return True
+
+
+#: The modules that run the cells of ``benchmarks.run`` and ``benchmarks.ablation``; with what
+#: they import from ``benchmarks`` (:func:`benchmark_imports`), the benchmark code of a record.
+CELL_MODULES = (
+    "benchmarks/run.py",
+    "benchmarks/ablation/__init__.py",
+    "benchmarks/ablation/__main__.py",
+    "benchmarks/harness.py",
+    "benchmarks/executors.py",
+)
+
+
+@functools.lru_cache(maxsize=64)
+def _cell_modules(rev: str, repo: str) -> frozenset[str]:
+    def read(path: str) -> str | None:
+        blob = _git(repo, "show", f"{rev}:{path}")
+        return None if blob is None or blob.returncode != 0 else blob.stdout
+
+    return frozenset(benchmark_imports(CELL_MODULES, read))
+
+
+def benchmark_imports(
+    entries: Iterable[str], read: Callable[[str], str | None], package: str = "benchmarks"
+) -> set[str]:
+    """The files of ``package`` that ``entries`` (paths of Python files) import, directly or
+    through each other, the entries included (those that exist).
+
+    Every ``import``/``from ... import`` anywhere in a file counts (inside functions too),
+    each module's parent packages with it, and ``from package.mod import name`` also the
+    submodule ``package/mod/name.py`` where there is one. ``read(path)`` gives a file's text
+    (``None``: no such file). A module imported by a string (``importlib``) is not seen.
+    """
+    found: set[str] = set()
+    todo = list(entries)
+    while todo:
+        path = todo.pop()
+        if path in found:
+            continue
+        text = read(path)
+        if text is None:
+            continue
+        found.add(path)
+        try:
+            tree = ast.parse(text)
+        except (SyntaxError, ValueError):
+            continue
+        names: list[str] = []
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names.append(node.module)
+                names += [f"{node.module}.{a.name}" for a in node.names]
+        for name in names:
+            parts = name.split(".")
+            if parts[0] != package:
+                continue
+            for i in range(1, len(parts) + 1):
+                stem = "/".join(parts[:i])
+                todo += [f"{stem}.py", f"{stem}/__init__.py"]
+    return found
 
 
 def code_tree(source: str) -> str | None:

@@ -461,6 +461,51 @@ def test_comments_and_docstrings_are_not_other_code(tmp_path) -> None:
     assert not same_code(undocumented, git("rev-parse", "HEAD"), repo=tmp_path)
 
 
+def test_a_benchmark_module_no_grid_imports_is_not_other_code(tmp_path) -> None:
+    from benchmarks.records import benchmark_imports, same_code
+
+    def git(*args: str) -> str:
+        cmd = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args]
+        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
+
+    def commit(files: dict[str, str]) -> str:
+        for path, text in files.items():
+            (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+            (tmp_path / path).write_text(text)
+        git("add", "-A")
+        git("commit", "-q", "-m", "x")
+        return git("rev-parse", "HEAD")
+
+    git("init", "-q")
+    base = commit(
+        {
+            "benchmarks/__init__.py": "",
+            "benchmarks/harness.py": "def run():\n    from benchmarks.util import f\n",
+            "benchmarks/util.py": "def f():\n    return 1\n",
+            "benchmarks/probe.py": "from benchmarks import harness\n",
+            "sail_sb3/unused.py": "X = 1\n",
+        }
+    )
+    # a probe script: no cell of a grid runs it, at either commit
+    probe = commit({"benchmarks/probe.py": "from benchmarks import harness\nY = 2\n"})
+    assert same_code(base, probe, repo=tmp_path)
+    # what the harness imports (inside a function too) is the code of every cell
+    util = commit({"benchmarks/util.py": "def f():\n    return 2\n"})
+    assert not same_code(probe, util, repo=tmp_path)
+    # a module the harness starts to import is other code, and so is the library, used or not
+    uses_probe = commit({"benchmarks/harness.py": "import benchmarks.probe\n"})
+    assert not same_code(util, uses_probe, repo=tmp_path)
+    assert not same_code(uses_probe, commit({"sail_sb3/unused.py": "X = 2\n"}), repo=tmp_path)
+
+    files = {
+        "benchmarks/run.py": "from benchmarks.ablation.grid import cells\n",
+        "benchmarks/ablation/__init__.py": "",
+        "benchmarks/ablation/grid.py": "from benchmarks import stats, nothing\n",
+        "benchmarks/stats.py": "",
+    }
+    assert benchmark_imports(["benchmarks/run.py"], files.get) == set(files)
+
+
 def test_the_report_marks_runs_made_by_other_code() -> None:
     from benchmarks.records import same_code
     from benchmarks.report import made_by, provenance
