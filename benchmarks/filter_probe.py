@@ -1,0 +1,252 @@
+"""What SAIL's discriminator filter keeps on LunarLander, and where its inverse model errs.
+
+The SAIL paper motivates the filter with LunarLander's ground-contact states, where the
+teacher mostly does nothing and an inverse model trained on random play labels those pairs
+badly. This probe trains SAIL (the ablation's full-SAIL arguments for LunarLander, plus
+``--set``: with none, the run of the ablation's cell of that seed and budget) and records
+after every iteration, split by the state a transition starts in (a leg touching the ground
+or none) and by the action:
+
+* on the teacher's state pairs (their true actions read from the prepared ``-full.npz``; SAIL
+  itself never reads them): how often M's labels (the draws of line 8, and M's mode) and pi's
+  mode (after line 9) equal the teacher's action, and how many pairs are contact / no-op;
+* on the student's transitions of the iteration's rollouts (line 12): their share in contact
+  and with the no-op action, D's mean teacher probability and the fraction the filter keeps
+  (``filter_threshold``) in each group.
+
+    python -m benchmarks.filter_probe --seeds 0,1
+
+Records (one per run, with the per-iteration rows) go to
+``benchmarks/results/filter_probe.jsonl`` (resumable by ``env|variant|seed``); the summary to
+``filter_probe.md`` and the per-iteration plot to ``filter_probe.png``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks.harness import RESULTS_DIR, load_records, prepare
+from benchmarks.probes import probe_parser, run_seeds, write_summary
+from sail_sb3.common.compat import versions
+
+#: LunarLander's observation: x, y, vx, vy, angle, angular velocity, leg 1 and leg 2 contact.
+CONTACT_DIMS = (6, 7)
+#: LunarLander's "do nothing" action.
+NO_OP = 0
+#: The groups of a transition (rows: states it starts in, actions): name -> mask.
+GROUPS = ("all", "contact", "free", "noop")
+
+
+def groups(states: np.ndarray, actions: np.ndarray) -> dict[str, np.ndarray]:
+    """Boolean masks of the transitions starting in ``states`` (rows) with ``actions``: every
+    one, a leg on the ground, no leg on the ground, the no-op action."""
+    contact = (states[:, list(CONTACT_DIMS)] > 0.5).any(axis=1)
+    return {
+        "all": np.ones(len(states), dtype=bool),
+        "contact": contact,
+        "free": ~contact,
+        "noop": np.asarray(actions).reshape(-1) == NO_OP,
+    }
+
+
+def _rate(values: np.ndarray, mask: np.ndarray) -> float | None:
+    return float(values[mask].mean()) if mask.any() else None
+
+
+def probe(
+    env_id: str,
+    seed: int,
+    variant: str,
+    extra: dict[str, Any],
+    *,
+    timesteps: int,
+    episodes: int,
+    cache: Path,
+) -> dict[str, Any]:
+    """One SAIL run with its per-iteration rows; returns the run's record."""
+    import torch as th
+
+    from benchmarks.ablation.grid import PROFILES_ABLATION, VARIANTS_BY_NAME, cell_kwargs
+    from sail_sb3 import SAIL
+    from sail_sb3.common.buffers import StudentTrajectory
+    from sail_sb3.common.compat import canonical_env_name, resolve_env_id
+    from sail_sb3.common.hyperparams import parse_hyperparams
+    from sail_sb3.demos import load_demonstrations
+    from sail_sb3.evaluation import evaluate, performance
+
+    if canonical_env_name(env_id) != "LunarLander":
+        raise SystemExit(f"this probe reads LunarLander's leg-contact flags, not {env_id}'s")
+    th.set_num_threads(1)
+    full_sail = VARIANTS_BY_NAME["full"]
+    ablation_kwargs = cell_kwargs(PROFILES_ABLATION["paper"], full_sail, env_id, False)
+    kwargs = parse_hyperparams({**ablation_kwargs, **extra})
+    prep = prepare(env_id, 25, "trained", 100, cache)
+    full = np.load(prep["full"])
+    true_acts = np.asarray(full["acts"]).reshape(-1)
+    rows: list[dict[str, Any]] = []
+
+    class Probed(SAIL):
+        def _label_teacher(self) -> th.Tensor:
+            labels = super()._label_teacher()
+            obs, next_obs = self._teacher
+            with th.no_grad():
+                mode = self.idm_head.mode(self.idm(obs, next_obs))
+            g = groups(obs.cpu().numpy(), true_acts)
+            row: dict[str, Any] = {"iteration": self._iteration + 0}
+            for name, mask in g.items():
+                row[f"teacher_share_{name}"] = float(mask.mean())
+                row[f"m_label_acc_{name}"] = _rate(labels.cpu().numpy() == true_acts, mask)
+                row[f"m_mode_acc_{name}"] = _rate(mode.cpu().numpy() == true_acts, mask)
+            rows.append(row)
+            return labels
+
+        def _behavioural_cloning(self, labels: th.Tensor) -> dict[str, float]:
+            out = super()._behavioural_cloning(labels)
+            obs, _ = self._teacher
+            with th.no_grad():
+                pi = self.action_head.mode(self.policy.action_params(obs)).cpu().numpy()
+            g = groups(obs.cpu().numpy(), true_acts)
+            for name, mask in g.items():
+                rows[-1][f"pi_acc_{name}"] = _rate(pi == true_acts, mask)
+            return out
+
+        def _select_transitions(self, trajectories: list[StudentTrajectory]) -> list[np.ndarray]:
+            masks = super()._select_transitions(trajectories)
+            row = rows[-1]
+            row["timesteps"] = self.num_timesteps
+            if not trajectories or self._filter_probs is None:
+                return masks
+            states = np.concatenate([t.obs[:-1] for t in trajectories])
+            acts = np.concatenate([t.acts for t in trajectories])
+            probs = np.concatenate(self._filter_probs)
+            kept = probs >= self.filter_threshold
+            row["student_transitions"] = len(states)
+            for name, mask in groups(states.reshape(len(states), -1), acts).items():
+                row[f"student_share_{name}"] = float(mask.mean())
+                row[f"teacher_prob_{name}"] = _rate(probs, mask)
+                row[f"kept_{name}"] = _rate(kept, mask)
+            print(json.dumps(row), flush=True)
+            return masks
+
+    demos = load_demonstrations(prep["demos"])
+    kwargs.pop("policy", None)
+    model = Probed("MlpPolicy", resolve_env_id(env_id), demonstrations=demos, seed=seed, **kwargs)
+    if len(true_acts) != len(model._teacher[0]):
+        raise SystemExit(f"{len(true_acts)} true actions for {len(model._teacher[0])} pairs")
+    model.learn(timesteps)
+    final = evaluate(model, env_id, n_episodes=episodes)
+    return {
+        "key": f"{env_id}|{variant}|{seed}",
+        "env": env_id,
+        "variant": variant,
+        "seed": seed,
+        "kwargs": dict(extra),
+        "timesteps": timesteps,
+        "final_p": performance(final.mean_return, prep["random"], prep["teacher"]),
+        "rows": rows,
+        "versions": versions(),
+    }
+
+
+def _median(rows: list[dict[str, Any]], key: str) -> str:
+    values = [r[key] for r in rows if r.get(key) is not None]
+    return f"{np.median(values):.3f}" if values else "-"
+
+
+def _table(records: list[dict[str, Any]]) -> list[str]:
+    lines = [
+        "Medians over a run's iterations from the 4th on (where M has seen some student data); "
+        "contact = a leg on the ground in the state the transition starts from, free = none, "
+        "no-op = the teacher's (teacher columns) or the student's (student columns) action 0.",
+        "",
+        "| variant | seed | final P | teacher pairs contact / no-op | M label acc. all / "
+        "contact / free / no-op | pi acc. all / contact / free / no-op | student contact "
+        "/ no-op | D teacher prob. contact / free | filter kept all / contact / free / no-op |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in sorted(records, key=lambda r: (r["variant"], r["seed"])):
+        rows = r["rows"][3:] or r["rows"]
+
+        def cols(prefix: str, names: tuple[str, ...] = GROUPS, rows: list = rows) -> str:
+            return " / ".join(_median(rows, f"{prefix}_{n}") for n in names)
+
+        lines.append(
+            f"| {r['variant']} | {r['seed']} | {r['final_p']:.3f} "
+            f"| {cols('teacher_share', ('contact', 'noop'))} | {cols('m_label_acc')} "
+            f"| {cols('pi_acc')} | {cols('student_share', ('contact', 'noop'))} "
+            f"| {cols('teacher_prob', ('contact', 'free'))} | {cols('kept')} |"
+        )
+    return lines
+
+
+def _plot(records: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = (
+        ("kept", "filter: fraction of student transitions kept"),
+        ("m_label_acc", "M's labels = teacher's action (teacher pairs)"),
+        ("pi_acc", "pi's mode = teacher's action (teacher pairs)"),
+    )
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), sharex=True)
+    for ax, (prefix, title) in zip(axes, panels, strict=True):
+        for name in GROUPS:
+            xs: dict[int, list[float]] = {}
+            for r in records:
+                for row in r["rows"]:
+                    v = row.get(f"{prefix}_{name}")
+                    if v is not None:
+                        xs.setdefault(row["iteration"], []).append(v)
+            if xs:
+                its = sorted(xs)
+                ax.plot(its, [np.mean(xs[i]) for i in its], label=name)
+        ax.set_title(title, fontsize=8)
+        ax.set_xlabel("iteration")
+        ax.set_ylim(0, 1.02)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"SAIL on LunarLander, mean over {len(records)} seeds", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = probe_parser(__doc__, seeds="0,1", out=RESULTS_DIR / "filter_probe.jsonl")
+    parser.set_defaults(env="LunarLander", variant="full", timesteps=60_000)
+    parser.add_argument("--episodes", type=int, default=100, help="held-out final episodes")
+    args = parser.parse_args(argv)
+    extra = json.loads(args.set)
+    run_seeds(
+        args,
+        lambda seed: probe(
+            args.env,
+            seed,
+            args.variant,
+            extra,
+            timesteps=args.timesteps,
+            episodes=args.episodes,
+            cache=RESULTS_DIR / "data",
+        ),
+    )
+    records = load_records(args.out)
+    _plot(records, args.out.with_suffix(".png"))
+    write_summary(
+        args.out,
+        _table(records),
+        argv,
+        "filter_probe",
+        "SAIL with the ablation's full-SAIL arguments for LunarLander plus the variant's, 25 "
+        f"teacher trajectories, {args.timesteps} env steps; final P on {args.episodes} "
+        "held-out episodes; the per-iteration rows are in the records, their means over "
+        "seeds in `filter_probe.png`.",
+    )
+
+
+if __name__ == "__main__":
+    main()
