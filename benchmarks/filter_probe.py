@@ -65,6 +65,8 @@ def probe(
     *,
     timesteps: int,
     episodes: int,
+    n_demos: int = 25,
+    ref_episodes: int = 100,
     cache: Path,
 ) -> dict[str, Any]:
     """One SAIL run with its per-iteration rows; returns the run's record."""
@@ -84,7 +86,7 @@ def probe(
     full_sail = VARIANTS_BY_NAME["full"]
     ablation_kwargs = cell_kwargs(PROFILES_ABLATION["paper"], full_sail, env_id, False)
     kwargs = parse_hyperparams({**ablation_kwargs, **extra})
-    prep = prepare(env_id, 25, "trained", 100, cache)
+    prep = prepare(env_id, n_demos, "trained", ref_episodes, cache)
     full = np.load(prep["full"])
     true_acts = np.asarray(full["acts"]).reshape(-1)
     rows: list[dict[str, Any]] = []
@@ -145,6 +147,7 @@ def probe(
         "variant": variant,
         "seed": seed,
         "kwargs": dict(extra),
+        "n_demos": n_demos,
         "timesteps": timesteps,
         "final_p": performance(final.mean_return, prep["random"], prep["teacher"]),
         "rows": rows,
@@ -220,6 +223,11 @@ def main(argv: list[str] | None = None) -> None:
     parser = probe_parser(__doc__, seeds="0,1", out=RESULTS_DIR / "filter_probe.jsonl")
     parser.set_defaults(env="LunarLander", variant="full", timesteps=60_000)
     parser.add_argument("--episodes", type=int, default=100, help="held-out final episodes")
+    parser.add_argument("--demos", type=int, default=25, help="teacher trajectories")
+    parser.add_argument(
+        "--ref-episodes", type=int, default=100, help="episodes of the random/teacher returns"
+    )
+    parser.add_argument("--cache", type=Path, default=RESULTS_DIR / "data")
     args = parser.parse_args(argv)
     extra = json.loads(args.set)
     run_seeds(
@@ -231,7 +239,9 @@ def main(argv: list[str] | None = None) -> None:
             extra,
             timesteps=args.timesteps,
             episodes=args.episodes,
-            cache=RESULTS_DIR / "data",
+            n_demos=args.demos,
+            ref_episodes=args.ref_episodes,
+            cache=args.cache,
         ),
     )
     records = load_records(args.out)
@@ -241,8 +251,9 @@ def main(argv: list[str] | None = None) -> None:
         _table(records),
         argv,
         "filter_probe",
-        "SAIL with the ablation's full-SAIL arguments for LunarLander plus the variant's, 25 "
-        f"teacher trajectories, {args.timesteps} env steps; final P on {args.episodes} "
+        "SAIL with the ablation's full-SAIL arguments for LunarLander plus the variant's, "
+        f"{args.demos} teacher trajectories, {args.timesteps} env steps; final P on "
+        f"{args.episodes} "
         "held-out episodes; the per-iteration rows are in the records, their means over "
         "seeds in `filter_probe.png`.",
     )

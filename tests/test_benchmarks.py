@@ -557,3 +557,50 @@ def test_selection_probe_scores_every_iterate_and_picks_each_criterions_lowest(t
     # resumable: a second call finds the record and trains nothing
     selection_probe.main([*argv, "--out", str(out)])
     assert len(out.read_text().splitlines()) == 1
+
+
+def test_filter_probe_groups_transitions_by_leg_contact_and_no_op() -> None:
+    from benchmarks import filter_probe
+
+    states = np.zeros((4, 8), dtype=np.float32)
+    states[1, 6] = 1.0  # leg 1 on the ground
+    states[2, 7] = 1.0  # leg 2
+    g = filter_probe.groups(states, np.array([0, 2, 0, 3]))
+    assert g["contact"].tolist() == [False, True, True, False]
+    assert (g["free"] == ~g["contact"]).all() and g["all"].all()
+    assert g["noop"].tolist() == [True, False, True, False]
+
+
+def test_filter_probe_refuses_an_env_without_leg_contacts(tmp_path) -> None:
+    from benchmarks import filter_probe
+
+    with pytest.raises(SystemExit, match="LunarLander's leg-contact flags, not CartPole-v1"):
+        filter_probe.main(["--env", "CartPole-v1", "--seeds", "0", "--out", str(tmp_path / "x")])
+
+
+def test_filter_probe_records_each_iteration_of_a_lunar_lander_run(tmp_path) -> None:
+    from benchmarks import filter_probe
+
+    out = tmp_path / "probe.jsonl"
+    fast = {"n_random_steps": 4000, "n_steps": 1000, "disc_seq_len": 5}
+    fast |= {"policy_gradient_steps": 20, "idm_gradient_steps": 20}
+    argv = ["--seeds", "0", "--timesteps", "7000", "--episodes", "1", "--demos", "2"]
+    argv += ["--ref-episodes", "1", "--cache", str(tmp_path / "data"), "--set", json.dumps(fast)]
+    filter_probe.main([*argv, "--out", str(out)])
+    (record,) = [json.loads(line) for line in out.read_text().splitlines()]
+    rows = record["rows"]
+    # a 4000-step random phase, 1000-step rollouts: iterations 1..4, the last not rolled out
+    assert [r["iteration"] for r in rows] == [1, 2, 3, 4]
+    for row in rows:
+        assert row["teacher_share_contact"] + row["teacher_share_free"] == pytest.approx(1.0)
+        for key in ("m_label_acc_all", "m_mode_acc_all", "pi_acc_all"):
+            assert 0.0 <= row[key] <= 1.0
+    filtered = [r for r in rows if "kept_all" in r]
+    assert filtered and "kept_all" not in rows[-1]
+    for row in filtered:
+        # the groups split the filter's verdict: contact and free make up every transition
+        parts = [(row[f"student_share_{g}"], row.get(f"kept_{g}")) for g in ("contact", "free")]
+        whole = sum(share * kept for share, kept in parts if kept is not None)
+        assert whole == pytest.approx(row["kept_all"])
+    summary = out.with_suffix(".md").read_text()
+    assert "| full | 0 |" in summary and out.with_suffix(".png").stat().st_size > 0
