@@ -120,17 +120,22 @@ def probe(
             masks = super()._select_transitions(trajectories)
             row = rows[-1]
             row["timesteps"] = self.num_timesteps
-            if not trajectories or self._filter_probs is None:
+            if not trajectories:
                 return masks
             states = np.concatenate([t.obs[:-1] for t in trajectories])
             acts = np.concatenate([t.acts for t in trajectories])
-            probs = np.concatenate(self._filter_probs)
-            kept = probs >= self.filter_threshold
+            kept = np.concatenate(masks)  # without the filter: every transition
+            probs = None if self._filter_probs is None else np.concatenate(self._filter_probs)
+            if probs is not None and self.filter_weighting == "hard":
+                assert (kept == (probs >= self.filter_threshold)).all()
             row["student_transitions"] = len(states)
             for name, mask in groups(states.reshape(len(states), -1), acts).items():
                 row[f"student_share_{name}"] = float(mask.mean())
-                row[f"teacher_prob_{name}"] = _rate(probs, mask)
-                row[f"kept_{name}"] = _rate(kept, mask)
+                if probs is not None:
+                    row[f"teacher_prob_{name}"] = _rate(probs, mask)
+                    row[f"kept_{name}"] = _rate(probs >= self.filter_threshold, mask)
+                else:
+                    row[f"kept_{name}"] = _rate(kept, mask)
             print(json.dumps(row), flush=True)
             return masks
 

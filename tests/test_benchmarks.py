@@ -604,3 +604,11 @@ def test_filter_probe_records_each_iteration_of_a_lunar_lander_run(tmp_path) -> 
         assert whole == pytest.approx(row["kept_all"])
     summary = out.with_suffix(".md").read_text()
     assert "| full | 0 |" in summary and out.with_suffix(".png").stat().st_size > 0
+    # without the filter every student transition reaches I^s, and D scores none
+    argv[argv.index("--set") + 1] = json.dumps({**fast, "discriminator_filter": False})
+    filter_probe.main([*argv, "--variant", "no-filter", "--out", str(out)])
+    record = json.loads(out.read_text().splitlines()[1])
+    assert record["variant"] == "no-filter"
+    unfiltered = [r for r in record["rows"] if "kept_all" in r]
+    assert unfiltered and all(r["kept_all"] == 1.0 for r in unfiltered)
+    assert not any(k.startswith("teacher_prob") for r in record["rows"] for k in r)
