@@ -250,10 +250,11 @@ def main(argv: list[str] | None = None) -> None:
         ),
     )
     records = load_records(args.out)
-    _plot(records, args.out.with_suffix(".png"))
+    png = args.out.with_suffix(".png")
+    _plot(records, png)
     write_summary(
         args.out,
-        _table(records),
+        [*_table(records), "", f"![Per iteration, mean over seeds]({png.name})"],
         argv,
         "filter_probe",
         "SAIL with the ablation's full-SAIL arguments for LunarLander plus the variant's, "
