@@ -160,34 +160,61 @@ def probe(
     }
 
 
-def _median(rows: list[dict[str, Any]], key: str) -> str:
-    values = [r[key] for r in rows if r.get(key) is not None]
-    return f"{np.median(values):.3f}" if values else "-"
+#: The table's columns after variant and seed: (title, record-row prefix, groups).
+COLUMNS = (
+    ("teacher pairs contact / no-op", "teacher_share", ("contact", "noop")),
+    ("M label acc. all / contact / free / no-op", "m_label_acc", GROUPS),
+    ("pi acc. all / contact / free / no-op", "pi_acc", GROUPS),
+    ("student contact / no-op", "student_share", ("contact", "noop")),
+    ("D teacher prob. contact / free", "teacher_prob", ("contact", "free")),
+    ("filter kept all / contact / free / no-op", "kept", GROUPS),
+)
+
+
+def _medians(record: dict[str, Any]) -> list[list[float | None]]:
+    """Per column of :data:`COLUMNS`, the median of each group over the record's iterations
+    from the 4th on (all of them in a shorter run)."""
+    rows = record["rows"][3:] or record["rows"]
+    out = []
+    for _, prefix, names in COLUMNS:
+        cells = []
+        for name in names:
+            values = [r[f"{prefix}_{name}"] for r in rows if r.get(f"{prefix}_{name}") is not None]
+            cells.append(float(np.median(values)) if values else None)
+        out.append(cells)
+    return out
+
+
+def _fmt(cells: list[float | None]) -> str:
+    return " / ".join("-" if c is None else f"{c:.3f}" for c in cells)
 
 
 def _table(records: list[dict[str, Any]]) -> list[str]:
     lines = [
         "Medians over a run's iterations from the 4th on (where M has seen some student data); "
         "contact = a leg on the ground in the state the transition starts from, free = none, "
-        "no-op = the teacher's (teacher columns) or the student's (student columns) action 0.",
+        "no-op = the teacher's (teacher columns) or the student's (student columns) action 0. "
+        "A variant's **mean** row averages its seeds' medians.",
         "",
-        "| variant | seed | final P | teacher pairs contact / no-op | M label acc. all / "
-        "contact / free / no-op | pi acc. all / contact / free / no-op | student contact "
-        "/ no-op | D teacher prob. contact / free | filter kept all / contact / free / no-op |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| variant | seed | final P | " + " | ".join(c[0] for c in COLUMNS) + " |",
+        "|" + "---|" * (3 + len(COLUMNS)),
     ]
-    for r in sorted(records, key=lambda r: (r["variant"], r["seed"])):
-        rows = r["rows"][3:] or r["rows"]
-
-        def cols(prefix: str, names: tuple[str, ...] = GROUPS, rows: list = rows) -> str:
-            return " / ".join(_median(rows, f"{prefix}_{n}") for n in names)
-
-        lines.append(
-            f"| {r['variant']} | {r['seed']} | {r['final_p']:.3f} "
-            f"| {cols('teacher_share', ('contact', 'noop'))} | {cols('m_label_acc')} "
-            f"| {cols('pi_acc')} | {cols('student_share', ('contact', 'noop'))} "
-            f"| {cols('teacher_prob', ('contact', 'free'))} | {cols('kept')} |"
-        )
+    for variant in sorted({r["variant"] for r in records}):
+        runs = sorted((r for r in records if r["variant"] == variant), key=lambda r: r["seed"])
+        medians = [_medians(r) for r in runs]
+        for r, m in zip(runs, medians, strict=True):
+            cols = " | ".join(_fmt(c) for c in m)
+            lines.append(f"| {variant} | {r['seed']} | {r['final_p']:.3f} | {cols} |")
+        if len(runs) > 1:
+            means = []
+            for j, (_, _, names) in enumerate(COLUMNS):
+                cells: list[float | None] = []
+                for k in range(len(names)):
+                    values = [m[j][k] for m in medians if m[j][k] is not None]
+                    cells.append(float(np.mean(values)) if values else None)
+                means.append(_fmt(cells))
+            p = np.mean([r["final_p"] for r in runs])
+            lines.append(f"| **{variant}** | **mean** | {p:.3f} | " + " | ".join(means) + " |")
     return lines
 
 
@@ -202,23 +229,33 @@ def _plot(records: list[dict[str, Any]], path: Path) -> None:
         ("m_label_acc", "M's labels = teacher's action (teacher pairs)"),
         ("pi_acc", "pi's mode = teacher's action (teacher pairs)"),
     )
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), sharex=True)
-    for ax, (prefix, title) in zip(axes, panels, strict=True):
-        for name in GROUPS:
-            xs: dict[int, list[float]] = {}
-            for r in records:
-                for row in r["rows"]:
-                    v = row.get(f"{prefix}_{name}")
-                    if v is not None:
-                        xs.setdefault(row["iteration"], []).append(v)
-            if xs:
-                its = sorted(xs)
-                ax.plot(its, [np.mean(xs[i]) for i in its], label=name)
-        ax.set_title(title, fontsize=8)
+    variants = sorted({r["variant"] for r in records})
+    fig, axes = plt.subplots(
+        len(variants),
+        len(panels),
+        figsize=(4.2 * len(panels), 3.0 * len(variants) + 0.4),
+        sharex=True,
+        squeeze=False,
+    )
+    for row_axes, variant in zip(axes, variants, strict=True):
+        runs = [r for r in records if r["variant"] == variant]
+        for ax, (prefix, title) in zip(row_axes, panels, strict=True):
+            for name in GROUPS:
+                xs: dict[int, list[float]] = {}
+                for r in runs:
+                    for row in r["rows"]:
+                        v = row.get(f"{prefix}_{name}")
+                        if v is not None:
+                            xs.setdefault(row["iteration"], []).append(v)
+                if xs:
+                    its = sorted(xs)
+                    ax.plot(its, [np.mean(xs[i]) for i in its], label=name)
+            ax.set_title(f"{variant} ({len(runs)} seeds): {title}", fontsize=8)
+            ax.set_ylim(0, 1.02)
+        row_axes[0].legend(fontsize=7)
+    for ax in axes[-1]:
         ax.set_xlabel("iteration")
-        ax.set_ylim(0, 1.02)
-    axes[0].legend(fontsize=7)
-    fig.suptitle(f"SAIL on LunarLander, mean over {len(records)} seeds", fontsize=9)
+    fig.suptitle("SAIL on LunarLander, mean over seeds per variant", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -67,15 +67,27 @@ def write_summary(
     out: Path, table: list[str], argv: list[str] | None, module: str, description: str
 ) -> None:
     """Write ``out``'s markdown summary (``.md`` beside it) and print it: ``table``, the
-    command that wrote it, ``description`` and the versions."""
+    command that wrote it, ``description`` and the versions the records in ``out`` were
+    measured with (each distinct set, naming its records' keys, when they differ: records
+    from another machine or stack are not bit-for-bit comparable)."""
     command = shlex.join(sys.argv[1:] if argv is None else argv)
+    by_versions: dict[str, list[str]] = {}
+    for record in load_records(out) if out.exists() else []:
+        by_versions.setdefault(json.dumps(record.get("versions", versions())), []).append(
+            str(record.get("key", "?"))
+        )
+    if len(by_versions) > 1:
+        version_lines = [f"Versions ({len(by_versions)} sets over the records):", ""]
+        version_lines += [f"- `{v}`: {', '.join(keys)}" for v, keys in by_versions.items()]
+    else:
+        version_lines = [f"Versions: {next(iter(by_versions), json.dumps(versions()))}"]
     lines = [
         *table,
         "",
         f"Written by `python -m benchmarks.{module}` (last: `{command}`): {description} "
         f"Every record is in `{out.name}`.",
         "",
-        f"Versions: {json.dumps(versions())}",
+        *version_lines,
     ]
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -612,3 +612,30 @@ def test_filter_probe_records_each_iteration_of_a_lunar_lander_run(tmp_path) -> 
     unfiltered = [r for r in record["rows"] if "kept_all" in r]
     assert unfiltered and all(r["kept_all"] == 1.0 for r in unfiltered)
     assert not any(k.startswith("teacher_prob") for r in record["rows"] for k in r)
+    summary = out.with_suffix(".md").read_text()
+    assert "| full | 0 |" in summary and "| no-filter | 0 |" in summary
+    # a variant with several seeds gets a row of their means
+    first, second = (json.loads(line) for line in out.read_text().splitlines())
+    table = "\n".join(filter_probe._table([first, {**second, "variant": "full", "seed": 1}]))
+    mean_p = (first["final_p"] + second["final_p"]) / 2
+    assert f"| **full** | **mean** | {mean_p:.3f} |" in table
+
+
+def test_probe_summaries_name_each_set_of_versions_their_records_come_from(tmp_path) -> None:
+    from benchmarks.probes import write_summary
+
+    out = tmp_path / "probe.jsonl"
+    records = [
+        {"key": "a|full|0", "versions": {"cpu": "Intel"}},
+        {"key": "a|full|1", "versions": {"cpu": "AMD"}},
+        {"key": "a|full|2", "versions": {"cpu": "Intel"}},
+    ]
+    out.write_text("".join(json.dumps(r) + "\n" for r in records))
+    write_summary(out, ["table"], [], "x", "d.")
+    summary = out.with_suffix(".md").read_text()
+    assert "Versions (2 sets over the records):" in summary
+    assert '- `{"cpu": "Intel"}`: a|full|0, a|full|2' in summary
+    assert '- `{"cpu": "AMD"}`: a|full|1' in summary
+    out.write_text(json.dumps(records[0]) + "\n")
+    write_summary(out, ["table"], [], "x", "d.")
+    assert 'Versions: {"cpu": "Intel"}' in out.with_suffix(".md").read_text()
