@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shlex
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -32,6 +30,7 @@ import numpy as np
 
 from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
+from benchmarks.probes import write_summary
 from sail_sb3.common.compat import versions
 
 ENVS = ("Pendulum-v1", "MountainCarContinuous-v0")
@@ -126,6 +125,7 @@ def clone_on_true_actions(
         "ortho_init": ortho_init,
         "seed": seed,
         "n_demos": n_demos,
+        "eval_episodes": episodes,
         "p": res.performance,
         "aer": res.model.mean_return,
         "teacher_return": res.teacher.mean_return,
@@ -157,9 +157,9 @@ def _labelled_key(
 
 def _table(records: list[dict]) -> list[str]:
     rows = [
-        "| part | bc_loss | env | teacher | pi widths | pi standardised on | pi init | runs "
-        "| P mean | P std | P min |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| part | bc_loss | env | teacher | pi widths | pi standardised on | pi init "
+        "| trajectories | episodes | SAIL env steps | runs | P mean | P std | P min |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     groups: dict[tuple[str, ...], list[float]] = {}
     for r in records:
@@ -179,11 +179,14 @@ def _table(records: list[dict]) -> list[str]:
             "x".join(map(str, arch)),
             norm,
             "orthogonal" if ortho else "torch default",
+            str(r["n_demos"]),
+            str(r["eval_episodes"]),
+            str(r["timesteps"]) if part == "sail" else "-",
         )
         groups.setdefault(key, []).append(r["p"])
-    for (part, variant, env, teacher, arch, norm, init), ps in sorted(groups.items()):
+    for key, ps in sorted(groups.items()):
         rows.append(
-            f"| {part} | {variant} | {env} | {teacher} | {arch} | {norm} | {init} | {len(ps)} "
+            f"| {' | '.join(key)} | {len(ps)} "
             f"| {np.mean(ps):.3f} | {np.std(ps):.3f} | {np.min(ps):.3f} |"
         )
     return rows
@@ -222,7 +225,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     envs = [e for e in args.envs.split(",") if e]
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
+    done = {r["key"]: r for r in load_records(args.out)} if args.out.exists() else {}
     arch = tuple(int(w) for w in args.net_arch.split(","))
     for env in envs:
         for loss in LOSSES:
@@ -231,6 +234,12 @@ def main(argv: list[str] | None = None) -> None:
                     loss, env, args.demos, seed, args.teacher, arch, args.obs_norm, args.ortho_init
                 )
                 if key in done:
+                    if done[key]["eval_episodes"] != args.episodes:
+                        raise SystemExit(
+                            f"{args.out} holds {key} evaluated on "
+                            f"{done[key]['eval_episodes']} episodes, not --episodes "
+                            f"{args.episodes}: pass that, or another --out"
+                        )
                     continue
                 record = clone_on_true_actions(
                     env,
@@ -264,20 +273,15 @@ def main(argv: list[str] | None = None) -> None:
             for seed in range(args.seeds)
         ]
         run_cells(cells, args.out, executor=executor_from_args(args))
-    records = load_records(args.out)
-    command = shlex.join(sys.argv[1:] if argv is None else argv)
-    lines = [
-        *_table(records),
-        "",
-        f"Written by `python -m benchmarks.bc_loss {command}`; labelled = pi cloned on the "
-        "teacher's true actions (no inverse model), sail = SAIL with that `bc_loss` "
-        f"({args.timesteps} env steps). {args.demos} teacher trajectories, {args.episodes} "
-        "held-out evaluation episodes per run; every record is in `bc_loss.jsonl`.",
-        "",
-        f"Versions: {json.dumps(versions())}",
-    ]
-    (args.out.with_suffix(".md")).write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_summary(
+        args.out,
+        _table(load_records(args.out)),
+        argv,
+        "bc_loss",
+        "labelled = pi cloned on the teacher's true actions (no inverse model), sail = SAIL "
+        "with that `bc_loss`; trajectories, held-out evaluation episodes and SAIL's env steps "
+        "per row.",
+    )
 
 
 if __name__ == "__main__":

@@ -639,3 +639,19 @@ def test_probe_summaries_name_each_set_of_versions_their_records_come_from(tmp_p
     out.write_text(json.dumps(records[0]) + "\n")
     write_summary(out, ["table"], [], "x", "d.")
     assert 'Versions: {"cpu": "Intel"}' in out.with_suffix(".md").read_text()
+
+
+def test_bc_loss_records_its_evaluation_and_refuses_to_resume_with_another(tmp_path) -> None:
+    from benchmarks import bc_loss
+
+    out = tmp_path / "bc.jsonl"
+    argv = ["--envs", "MountainCarContinuous-v0", "--seeds", "1", "--skip-sail"]
+    bc_loss.main([*argv, "--episodes", "2", "--out", str(out)])
+    records = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [r["variant"] for r in records] == list(bc_loss.LOSSES)
+    assert all(r["eval_episodes"] == 2 and r["n_demos"] == 4 for r in records)
+    summary = out.with_suffix(".md").read_text()
+    row = "| labelled | mse | MountainCarContinuous-v0 | scripted | 32x32 | teacher "
+    assert row + "| torch default | 4 | 2 | - | 1 |" in summary
+    with pytest.raises(SystemExit, match="evaluated on 2 episodes, not --episodes 3"):
+        bc_loss.main([*argv, "--episodes", "3", "--out", str(out)])
