@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.harness import RESULTS_DIR, load_records, prepare
-from benchmarks.probes import probe_parser, run_seeds, write_summary
+from benchmarks.probes import probe_parser, run_seeds, train_probed, write_summary
 from sail_sb3.common.compat import versions
 
 #: LunarLander's observation: x, y, vx, vy, angle, angular velocity, leg 1 and leg 2 contact.
@@ -75,9 +75,8 @@ def probe(
     from benchmarks.ablation.grid import PROFILES_ABLATION, VARIANTS_BY_NAME, cell_kwargs
     from sail_sb3 import SAIL
     from sail_sb3.common.buffers import StudentTrajectory
-    from sail_sb3.common.compat import canonical_env_name, resolve_env_id
+    from sail_sb3.common.compat import canonical_env_name
     from sail_sb3.common.hyperparams import parse_hyperparams
-    from sail_sb3.demos import load_demonstrations
     from sail_sb3.evaluation import evaluate, performance
 
     if canonical_env_name(env_id) != "LunarLander":
@@ -139,12 +138,15 @@ def probe(
             print(json.dumps(row), flush=True)
             return masks
 
-    demos = load_demonstrations(prep["demos"])
-    kwargs.pop("policy", None)
-    model = Probed("MlpPolicy", resolve_env_id(env_id), demonstrations=demos, seed=seed, **kwargs)
-    if len(true_acts) != len(model._teacher[0]):
-        raise SystemExit(f"{len(true_acts)} true actions for {len(model._teacher[0])} pairs")
-    model.learn(timesteps)
+    model = train_probed(
+        Probed,
+        env_id,
+        prep["demos"],
+        seed=seed,
+        timesteps=timesteps,
+        kwargs=kwargs,
+        n_true=len(true_acts),
+    )
     final = evaluate(model, env_id, n_episodes=episodes)
     return {
         "key": f"{env_id}|{variant}|{seed}",
@@ -266,25 +268,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.set_defaults(env="LunarLander", variant="full", timesteps=60_000)
     parser.add_argument("--episodes", type=int, default=100, help="held-out final episodes")
     parser.add_argument("--demos", type=int, default=25, help="teacher trajectories")
-    parser.add_argument(
-        "--ref-episodes", type=int, default=100, help="episodes of the random/teacher returns"
-    )
-    parser.add_argument("--cache", type=Path, default=RESULTS_DIR / "data")
     args = parser.parse_args(argv)
-    extra = json.loads(args.set)
     run_seeds(
         args,
-        lambda seed: probe(
-            args.env,
-            seed,
-            args.variant,
-            extra,
-            timesteps=args.timesteps,
-            episodes=args.episodes,
-            n_demos=args.demos,
-            ref_episodes=args.ref_episodes,
-            cache=args.cache,
-        ),
+        probe,
+        timesteps=args.timesteps,
+        episodes=args.episodes,
+        n_demos=args.demos,
+        ref_episodes=args.ref_episodes,
+        cache=args.cache,
     )
     records = load_records(args.out)
     png = args.out.with_suffix(".png")

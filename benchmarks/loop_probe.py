@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.harness import CURVE_SEED, RESULTS_DIR, load_records, prepare
-from benchmarks.probes import probe_parser, run_seeds, write_summary
+from benchmarks.probes import probe_parser, run_seeds, train_probed, write_summary
 from sail_sb3.common.compat import versions
 
 
@@ -66,7 +66,6 @@ def probe(
     from sail_sb3.common.compat import resolve_env_id
     from sail_sb3.common.hyperparams import parse_hyperparams
     from sail_sb3.common.policies import LfOPolicy
-    from sail_sb3.demos import load_demonstrations
     from sail_sb3.evaluation import evaluate, performance
 
     th.set_num_threads(1)
@@ -110,12 +109,15 @@ def probe(
             print(json.dumps(row), flush=True)
             return out
 
-    demos = load_demonstrations(prep["demos"])
-    kwargs.pop("policy", None)
-    model = Probed("MlpPolicy", resolve_env_id(env_id), demonstrations=demos, seed=seed, **kwargs)
-    if len(true_env) != len(model._teacher[0]):
-        raise SystemExit(f"{len(true_env)} true actions for {len(model._teacher[0])} pairs")
-    model.learn(timesteps)
+    model = train_probed(
+        Probed,
+        env_id,
+        prep["demos"],
+        seed=seed,
+        timesteps=timesteps,
+        kwargs=kwargs,
+        n_true=len(true_env),
+    )
     final = evaluate(model, env_id, n_episodes=100)
     return {
         "key": f"{env_id}|{variant}|{seed}",
@@ -158,21 +160,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=5, help="held-out episodes per check")
     parser.add_argument("--fresh", action="store_true", help="also clone a fresh pi")
     args = parser.parse_args(argv)
-    extra = json.loads(args.set)
-
     run_seeds(
         args,
-        lambda seed: probe(
-            args.env,
-            seed,
-            args.variant,
-            extra,
-            timesteps=args.timesteps,
-            every=args.every,
-            episodes=args.episodes,
-            fresh=args.fresh,
-            cache=RESULTS_DIR / "data",
-        ),
+        probe,
+        timesteps=args.timesteps,
+        every=args.every,
+        episodes=args.episodes,
+        fresh=args.fresh,
+        cache=args.cache,
     )
     write_summary(
         args.out,

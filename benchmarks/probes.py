@@ -1,9 +1,10 @@
 """What the per-iteration probes share: their common arguments, resumable records, summaries.
 
-``benchmarks.loop_probe`` and ``benchmarks.selection_probe`` each train SAIL once per seed on
-a continuous env and write one JSONL record per run (keyed ``env|variant|seed``), then a
-markdown summary beside the records; ``benchmarks.idm_labels`` writes its summary the same
-way.
+``benchmarks.loop_probe``, ``benchmarks.selection_probe`` (continuous envs) and
+``benchmarks.filter_probe`` (LunarLander) each train a SAIL subclass once per seed
+(:func:`train_probed`) and write one JSONL record per run (keyed ``env|variant|seed``), then a
+markdown summary beside the records; ``benchmarks.idm_labels`` and ``benchmarks.bc_loss``
+write their summaries the same way.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from sail_sb3.common.compat import versions
 
 def probe_parser(doc: str | None, *, seeds: str, out: Path) -> argparse.ArgumentParser:
     """A parser with the arguments every SAIL probe takes: ``--env``, ``--seeds`` (comma-
-    separated, default ``seeds``), ``--variant``, ``--set``, ``--timesteps`` and ``--out``."""
+    separated, default ``seeds``), ``--variant``, ``--set``, ``--timesteps``, ``--out``,
+    ``--ref-episodes`` and ``--cache``."""
     parser = argparse.ArgumentParser(
         description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -32,7 +34,42 @@ def probe_parser(doc: str | None, *, seeds: str, out: Path) -> argparse.Argument
     parser.add_argument("--set", default="{}", help="JSON constructor arguments on top")
     parser.add_argument("--timesteps", type=int, default=100_000)
     parser.add_argument("--out", type=Path, default=out)
+    parser.add_argument(
+        "--ref-episodes", type=int, default=100, help="episodes of the random/teacher returns"
+    )
+    parser.add_argument(
+        "--cache", type=Path, default=out.parent / "data", help="prepared demonstrations"
+    )
     return parser
+
+
+def train_probed(
+    cls: type[Any],
+    env_id: str,
+    demos: Path,
+    *,
+    seed: int,
+    timesteps: int,
+    kwargs: dict[str, Any],
+    n_true: int | None = None,
+    callback: Any = None,
+) -> Any:
+    """``cls`` (a probe's SAIL subclass) on ``env_id`` with the prepared demonstrations
+    ``demos`` and the constructor ``kwargs`` (without ``policy``), trained ``timesteps`` env
+    steps with ``callback``; with ``n_true``, refused unless its teacher pairs are the
+    ``n_true`` whose true actions the probe read."""
+    from sail_sb3.common.compat import resolve_env_id
+    from sail_sb3.demos import load_demonstrations
+
+    kwargs = {k: v for k, v in kwargs.items() if k != "policy"}
+    trajectories = load_demonstrations(demos)
+    model = cls(
+        "MlpPolicy", resolve_env_id(env_id), demonstrations=trajectories, seed=seed, **kwargs
+    )
+    if n_true is not None and n_true != len(model._teacher[0]):
+        raise SystemExit(f"{n_true} true actions for {len(model._teacher[0])} pairs")
+    model.learn(timesteps, callback=callback)
+    return model
 
 
 def run_missing(out: Path, jobs: dict[str, Callable[[], Iterable[dict[str, Any]]]]) -> None:
@@ -52,12 +89,16 @@ def run_missing(out: Path, jobs: dict[str, Callable[[], Iterable[dict[str, Any]]
             f.write(lines)
 
 
-def run_seeds(args: argparse.Namespace, run: Callable[[int], dict[str, Any]]) -> None:
-    """:func:`run_missing` for a probe's ``--seeds``: one record ``run(seed)`` per seed, keyed
+def run_seeds(
+    args: argparse.Namespace, probe: Callable[..., dict[str, Any]], **kwargs: Any
+) -> None:
+    """:func:`run_missing` for a probe's ``--seeds``: one record per seed,
+    ``probe(args.env, seed, args.variant, json.loads(args.set), **kwargs)``, keyed
     ``env|variant|seed``, into ``--out``."""
+    extra = json.loads(args.set)
 
     def job(seed: int) -> Callable[[], list[dict[str, Any]]]:
-        return lambda: [run(seed)]
+        return lambda: [probe(args.env, seed, args.variant, extra, **kwargs)]
 
     seeds = [int(s) for s in args.seeds.split(",")]
     run_missing(args.out, {f"{args.env}|{args.variant}|{seed}": job(seed) for seed in seeds})

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.harness import CURVE_SEED, RESULTS_DIR, load_records, prepare
-from benchmarks.probes import probe_parser, run_seeds, write_summary
+from benchmarks.probes import probe_parser, run_seeds, train_probed, write_summary
 from sail_sb3.common.compat import versions
 
 #: The criteria scored: name -> PolicySelector keyword arguments (``None``: states alone).
@@ -84,15 +84,12 @@ def probe(
 
     from benchmarks.run import PROFILES
     from sail_sb3 import SAIL
-    from sail_sb3.common.compat import resolve_env_id
     from sail_sb3.common.hyperparams import parse_hyperparams
     from sail_sb3.common.selection import PolicySelector
-    from sail_sb3.demos import load_demonstrations
     from sail_sb3.evaluation import evaluate, performance
 
     th.set_num_threads(1)
     kwargs = parse_hyperparams({**PROFILES[profile].kwargs_for("sail", env_id), **extra})
-    kwargs.pop("policy", None)
     kwargs["policy_selection"] = "energy"  # records the rollout states; scored below
     prep = prepare(env_id, 4, teacher, ref_episodes, cache)
     rand, teach = prep["random"], prep["teacher"]
@@ -130,9 +127,15 @@ def probe(
             self.final_weights = copy.deepcopy(self.policy.state_dict())
             super()._select_policy()
 
-    demos = load_demonstrations(prep["demos"])
-    model = Probed("MlpPolicy", resolve_env_id(env_id), demonstrations=demos, seed=seed, **kwargs)
-    model.learn(timesteps, callback=Snapshots())
+    model = train_probed(
+        Probed,
+        env_id,
+        prep["demos"],
+        seed=seed,
+        timesteps=timesteps,
+        kwargs=kwargs,
+        callback=Snapshots(),
+    )
 
     def p_of(weights: dict[str, Any], n: int, first_seed: int) -> float:
         model.policy.load_state_dict(weights)
@@ -297,10 +300,6 @@ def main(argv: list[str] | None = None) -> None:
         "--final-episodes", type=int, default=100, help="held-out episodes of the picks"
     )
     parser.add_argument(
-        "--ref-episodes", type=int, default=100, help="episodes of the random/teacher returns"
-    )
-    parser.add_argument("--cache", type=Path, default=RESULTS_DIR / "data")
-    parser.add_argument(
         "--mode-episodes",
         type=int,
         default=0,
@@ -308,24 +307,17 @@ def main(argv: list[str] | None = None) -> None:
         "criteria energy_time_mode1 (the first) and energy_time_modeK (all K)",
     )
     args = parser.parse_args(argv)
-    extra = json.loads(args.set)
-
     run_seeds(
         args,
-        lambda seed: probe(
-            args.env,
-            seed,
-            args.variant,
-            extra,
-            timesteps=args.timesteps,
-            episodes=args.episodes,
-            teacher=args.teacher,
-            cache=args.cache,
-            final_episodes=args.final_episodes,
-            ref_episodes=args.ref_episodes,
-            mode_episodes=args.mode_episodes,
-            profile=args.profile,
-        ),
+        probe,
+        timesteps=args.timesteps,
+        episodes=args.episodes,
+        teacher=args.teacher,
+        cache=args.cache,
+        final_episodes=args.final_episodes,
+        ref_episodes=args.ref_episodes,
+        mode_episodes=args.mode_episodes,
+        profile=args.profile,
     )
     write_summary(
         args.out,
