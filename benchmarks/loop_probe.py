@@ -55,6 +55,7 @@ def probe(
     episodes: int,
     fresh: bool,
     cache: Path,
+    ref_episodes: int = 100,
 ) -> dict[str, Any]:
     """One SAIL run with its per-iteration rows; returns the run's record."""
     import gymnasium as gym
@@ -73,7 +74,7 @@ def probe(
     if not isinstance(space, gym.spaces.Box):
         raise SystemExit(f"{env_id} has {space} actions: this probes a Box env's labels")
     kwargs = parse_hyperparams({**PROFILES["continuous"].kwargs_for("sail", env_id), **extra})
-    prep = prepare(env_id, 4, "scripted", 100, cache)
+    prep = prepare(env_id, 4, "scripted", ref_episodes, cache)
     rand, teach = prep["random"], prep["teacher"]
     true_env = np.load(prep["full"])["acts"]
     rows: list[dict[str, Any]] = []
@@ -168,6 +169,7 @@ def main(argv: list[str] | None = None) -> None:
         episodes=args.episodes,
         fresh=args.fresh,
         cache=args.cache,
+        ref_episodes=args.ref_episodes,
     )
     write_summary(
         args.out,
