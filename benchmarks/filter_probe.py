@@ -68,8 +68,14 @@ def probe(
     n_demos: int = 25,
     ref_episodes: int = 100,
     cache: Path,
+    keep_top: float | None = None,
 ) -> dict[str, Any]:
-    """One SAIL run with its per-iteration rows; returns the run's record."""
+    """One SAIL run with its per-iteration rows; returns the run's record.
+
+    ``keep_top`` (an experiment, not a library switch): line 12 keeps each iteration's
+    ``keep_top`` fraction of the student's transitions that D finds most teacher-like (by
+    rank: calibration-free), instead of those at or above ``filter_threshold``.
+    """
     import torch as th
 
     from benchmarks.ablation.grid import PROFILES_ABLATION, VARIANTS_BY_NAME, cell_kwargs
@@ -81,6 +87,8 @@ def probe(
 
     if canonical_env_name(env_id) != "LunarLander":
         raise SystemExit(f"this probe reads LunarLander's leg-contact flags, not {env_id}'s")
+    if keep_top is not None and not (0.0 < keep_top <= 1.0):
+        raise SystemExit(f"--keep-top must be in (0, 1], got {keep_top}")
     th.set_num_threads(1)
     full_sail = VARIANTS_BY_NAME["full"]
     ablation_kwargs = cell_kwargs(PROFILES_ABLATION["paper"], full_sail, env_id, False)
@@ -117,6 +125,11 @@ def probe(
 
         def _select_transitions(self, trajectories: list[StudentTrajectory]) -> list[np.ndarray]:
             masks = super()._select_transitions(trajectories)
+            probs_list = self._filter_probs
+            if keep_top is not None and probs_list and self.filter_weighting == "hard":
+                # the top keep_top fraction by D's teacher probability (ties: all of them)
+                cut = np.quantile(np.concatenate(probs_list), 1.0 - keep_top)
+                masks = [p >= cut for p in probs_list]
             row = rows[-1]
             row["timesteps"] = self.num_timesteps
             if not trajectories:
@@ -125,13 +138,15 @@ def probe(
             acts = np.concatenate([t.acts for t in trajectories])
             kept = np.concatenate(masks)  # without the filter: every transition
             probs = None if self._filter_probs is None else np.concatenate(self._filter_probs)
-            if probs is not None and self.filter_weighting == "hard":
+            if probs is not None and self.filter_weighting == "hard" and keep_top is None:
                 assert (kept == (probs >= self.filter_threshold)).all()
             row["student_transitions"] = len(states)
             for name, mask in groups(states.reshape(len(states), -1), acts).items():
                 row[f"student_share_{name}"] = float(mask.mean())
                 if probs is not None:
                     row[f"teacher_prob_{name}"] = _rate(probs, mask)
+                if probs is not None and self.filter_weighting == "soft":
+                    # every transition is appended; what a hard cut would keep
                     row[f"kept_{name}"] = _rate(probs >= self.filter_threshold, mask)
                 else:
                     row[f"kept_{name}"] = _rate(kept, mask)
@@ -155,6 +170,7 @@ def probe(
         "seed": seed,
         "kwargs": dict(extra),
         "n_demos": n_demos,
+        "keep_top": keep_top,
         "timesteps": timesteps,
         "final_p": performance(final.mean_return, prep["random"], prep["teacher"]),
         "rows": rows,
@@ -268,6 +284,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.set_defaults(env="LunarLander", variant="full", timesteps=60_000)
     parser.add_argument("--episodes", type=int, default=100, help="held-out final episodes")
     parser.add_argument("--demos", type=int, default=25, help="teacher trajectories")
+    parser.add_argument(
+        "--keep-top",
+        type=float,
+        default=None,
+        help="Q in (0, 1]: line 12 keeps each iteration's Q most teacher-like fraction of the "
+        "student's transitions by D's rank, not those over filter_threshold (an experiment)",
+    )
     args = parser.parse_args(argv)
     run_seeds(
         args,
@@ -277,6 +300,7 @@ def main(argv: list[str] | None = None) -> None:
         n_demos=args.demos,
         ref_episodes=args.ref_episodes,
         cache=args.cache,
+        keep_top=args.keep_top,
     )
     records = load_records(args.out)
     png = args.out.with_suffix(".png")

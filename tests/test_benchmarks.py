@@ -614,8 +614,17 @@ def test_filter_probe_records_each_iteration_of_a_lunar_lander_run(tmp_path) -> 
     assert not any(k.startswith("teacher_prob") for r in record["rows"] for k in r)
     summary = out.with_suffix(".md").read_text()
     assert "| full | 0 |" in summary and "| no-filter | 0 |" in summary
+    # --keep-top: line 12 keeps the most teacher-like quarter by D's rank (whole windows of 5)
+    argv[argv.index("--set") + 1] = json.dumps(fast)
+    filter_probe.main([*argv, "--variant", "top-quarter", "--keep-top", "0.25", "--out", str(out)])
+    record = json.loads(out.read_text().splitlines()[2])
+    assert record["variant"] == "top-quarter" and record["keep_top"] == 0.25
+    ranked = [r for r in record["rows"] if "kept_all" in r]
+    assert ranked and all(0.25 <= r["kept_all"] <= 0.3 for r in ranked)
+    with pytest.raises(SystemExit, match=r"--keep-top must be in \(0, 1\], got 0.0"):
+        filter_probe.main([*argv, "--keep-top", "0", "--out", str(tmp_path / "y.jsonl")])
     # a variant with several seeds gets a row of their means
-    first, second = (json.loads(line) for line in out.read_text().splitlines())
+    first, second = (json.loads(line) for line in out.read_text().splitlines()[:2])
     table = "\n".join(filter_probe._table([first, {**second, "variant": "full", "seed": 1}]))
     mean_p = (first["final_p"] + second["final_p"]) / 2
     assert f"| **full** | **mean** | {mean_p:.3f} |" in table
