@@ -172,6 +172,7 @@ def probe(
         "n_demos": n_demos,
         "keep_top": keep_top,
         "timesteps": timesteps,
+        "eval_episodes": episodes,
         "final_p": performance(final.mean_return, prep["random"], prep["teacher"]),
         "rows": rows,
         "versions": versions(),
@@ -214,15 +215,16 @@ def _table(records: list[dict[str, Any]]) -> list[str]:
         "no-op = the teacher's (teacher columns) or the student's (student columns) action 0. "
         "A variant's **mean** row averages its seeds' medians.",
         "",
-        "| variant | seed | final P | " + " | ".join(c[0] for c in COLUMNS) + " |",
-        "|" + "---|" * (3 + len(COLUMNS)),
+        "| variant | seed | trajectories | final P | " + " | ".join(c[0] for c in COLUMNS) + " |",
+        "|" + "---|" * (4 + len(COLUMNS)),
     ]
     for variant in sorted({r["variant"] for r in records}):
         runs = sorted((r for r in records if r["variant"] == variant), key=lambda r: r["seed"])
         medians = [_medians(r) for r in runs]
         for r, m in zip(runs, medians, strict=True):
             cols = " | ".join(_fmt(c) for c in m)
-            lines.append(f"| {variant} | {r['seed']} | {r['final_p']:.3f} | {cols} |")
+            n = r["n_demos"]
+            lines.append(f"| {variant} | {r['seed']} | {n} | {r['final_p']:.3f} | {cols} |")
         if len(runs) > 1:
             means = []
             for j, (_, _, names) in enumerate(COLUMNS):
@@ -232,8 +234,77 @@ def _table(records: list[dict[str, Any]]) -> list[str]:
                     cells.append(float(np.mean(values)) if values else None)
                 means.append(_fmt(cells))
             p = np.mean([r["final_p"] for r in runs])
-            lines.append(f"| **{variant}** | **mean** | {p:.3f} | " + " | ".join(means) + " |")
+            n_demos = "/".join(sorted({str(r["n_demos"]) for r in runs}))
+            lines.append(
+                f"| **{variant}** | **mean** | {n_demos} | {p:.3f} | " + " | ".join(means) + " |"
+            )
     return lines
+
+
+#: The ablation's cells a probe variant's final P is compared with: label -> variant label.
+ABLATION_BASELINES = {"full SAIL": "ablation-full", "loop only": "ablation-loop-only"}
+
+
+def _against_ablation(records: list[dict[str, Any]], ablation: Path) -> list[str]:
+    """Each probe variant's final P beside the ablation's full-SAIL and loop-only cells of the
+    same trajectories and budget (rliable: mean ± std, IQM [95% CI], and the probability that
+    the variant beats each)."""
+    from benchmarks import stats
+
+    if not ablation.exists():
+        return [f"(No `{ablation.name}`: no comparison with the ablation's cells.)"]
+    cells: dict[tuple[str, int, int], list[float]] = {}
+    for r in load_records(ablation):
+        if r.get("env") == "LunarLander" and r.get("variant") in ABLATION_BASELINES.values():
+            cell = (r["variant"], r["n_demos"], r["timesteps"], r["eval_episodes"])
+            cells.setdefault(cell, []).append(r["p"])
+    lines = [
+        "Final P beside the ablation's cells of the same trajectories and env steps "
+        f"(`{ablation.name}`, runs not made by this probe):",
+        "",
+        "| run | trajectories | env steps | episodes | seeds | P mean ± std | IQM [95% CI] | "
+        + " | ".join(f"P(run > {b})" for b in ABLATION_BASELINES)
+        + " |",
+        "|" + "---|" * (7 + len(ABLATION_BASELINES)),
+    ]
+    blank = " |" * len(ABLATION_BASELINES)
+    for n, t, e in sorted({(r["n_demos"], r["timesteps"], r["eval_episodes"]) for r in records}):
+        for label, variant in ABLATION_BASELINES.items():
+            base = cells.get((variant, n, t, e))
+            if base:
+                cols = " | ".join(_summary_cells(base))
+                lines.append(
+                    f"| ablation: {label} | {n} | {t} | {e} | {len(base)} | {cols} |{blank}"
+                )
+        for variant in sorted({r["variant"] for r in records}):
+            ps = [
+                r["final_p"]
+                for r in records
+                if r["variant"] == variant
+                and (r["n_demos"], r["timesteps"], r["eval_episodes"]) == (n, t, e)
+            ]
+            if not ps:
+                continue
+            cols = _summary_cells(ps)
+            for base_variant in ABLATION_BASELINES.values():
+                base = cells.get((base_variant, n, t, e))
+                if base and len(ps) > 1:
+                    imp = stats.improvement(ps, base)
+                    cols.append(f"{imp.p:.2f} [{imp.ci[0]:.2f}, {imp.ci[1]:.2f}]")
+                else:
+                    cols.append("-")
+            cols_text = " | ".join(cols)
+            lines.append(f"| probe: {variant} | {n} | {t} | {e} | {len(ps)} | {cols_text} |")
+    return lines
+
+
+def _summary_cells(ps: list[float]) -> list[str]:
+    from benchmarks import stats
+
+    if len(ps) < 2:
+        return [f"{ps[0]:.3f}", "-"]
+    s = stats.summarize(ps)
+    return [f"{s.mean:.3f} ± {s.std:.3f}", f"{s.iqm:.3f} [{s.iqm_ci[0]:.3f}, {s.iqm_ci[1]:.3f}]"]
 
 
 def _plot(records: list[dict[str, Any]], path: Path) -> None:
@@ -285,6 +356,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=100, help="held-out final episodes")
     parser.add_argument("--demos", type=int, default=25, help="teacher trajectories")
     parser.add_argument(
+        "--ablation",
+        type=Path,
+        default=RESULTS_DIR / "ablation.jsonl",
+        help="the ablation's records the final P is compared with",
+    )
+    parser.add_argument(
         "--keep-top",
         type=float,
         default=None,
@@ -295,6 +372,13 @@ def main(argv: list[str] | None = None) -> None:
     run_seeds(
         args,
         probe,
+        expect={
+            "kwargs": json.loads(args.set),
+            "n_demos": args.demos,
+            "timesteps": args.timesteps,
+            "eval_episodes": args.episodes,
+            "keep_top": args.keep_top,
+        },
         timesteps=args.timesteps,
         episodes=args.episodes,
         n_demos=args.demos,
@@ -307,14 +391,19 @@ def main(argv: list[str] | None = None) -> None:
     _plot(records, png)
     write_summary(
         args.out,
-        [*_table(records), "", f"![Per iteration, mean over seeds]({png.name})"],
+        [
+            *_table(records),
+            "",
+            *_against_ablation(records, args.ablation),
+            "",
+            f"![Per iteration, mean over seeds]({png.name})",
+        ],
         argv,
         "filter_probe",
-        "SAIL with the ablation's full-SAIL arguments for LunarLander plus the variant's, "
-        f"{args.demos} teacher trajectories, {args.timesteps} env steps; final P on "
-        f"{args.episodes} "
-        "held-out episodes; the per-iteration rows are in the records, their means over "
-        "seeds in `filter_probe.png`.",
+        "SAIL with the ablation's full-SAIL arguments for LunarLander plus the variant's "
+        "(`--set`; `--keep-top` where the record has `keep_top`), the trajectories, env steps "
+        "and held-out evaluation episodes of the second table; the per-iteration rows are in "
+        "the records, their means over seeds in `filter_probe.png`.",
     )
 
 

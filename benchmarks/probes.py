@@ -90,18 +90,36 @@ def run_missing(out: Path, jobs: dict[str, Callable[[], Iterable[dict[str, Any]]
 
 
 def run_seeds(
-    args: argparse.Namespace, probe: Callable[..., dict[str, Any]], **kwargs: Any
+    args: argparse.Namespace,
+    probe: Callable[..., dict[str, Any]],
+    *,
+    expect: dict[str, Any] | None = None,
+    **kwargs: Any,
 ) -> None:
     """:func:`run_missing` for a probe's ``--seeds``: one record per seed,
     ``probe(args.env, seed, args.variant, json.loads(args.set), **kwargs)``, keyed
-    ``env|variant|seed``, into ``--out``."""
+    ``env|variant|seed``, into ``--out``.
+
+    ``expect``: record fields a resumed key must hold; a record of the same key made with
+    other values is refused (name the variant differently), not silently taken for this run.
+    """
     extra = json.loads(args.set)
 
     def job(seed: int) -> Callable[[], list[dict[str, Any]]]:
         return lambda: [probe(args.env, seed, args.variant, extra, **kwargs)]
 
     seeds = [int(s) for s in args.seeds.split(",")]
-    run_missing(args.out, {f"{args.env}|{args.variant}|{seed}": job(seed) for seed in seeds})
+    keys = {f"{args.env}|{args.variant}|{seed}": seed for seed in seeds}
+    for record in load_records(args.out) if expect and args.out.exists() else []:
+        if record.get("key") not in keys:
+            continue
+        for name, value in expect.items():
+            if record.get(name) != value:
+                raise SystemExit(
+                    f"{args.out} holds {record['key']} with {name}={record.get(name)!r}, not "
+                    f"{value!r}: give this run another --variant, or another --out"
+                )
+    run_missing(args.out, {key: job(seed) for key, seed in keys.items()})
 
 
 def write_summary(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -627,7 +628,11 @@ def test_filter_probe_records_each_iteration_of_a_lunar_lander_run(tmp_path) -> 
     first, second = (json.loads(line) for line in out.read_text().splitlines()[:2])
     table = "\n".join(filter_probe._table([first, {**second, "variant": "full", "seed": 1}]))
     mean_p = (first["final_p"] + second["final_p"]) / 2
-    assert f"| **full** | **mean** | {mean_p:.3f} |" in table
+    assert f"| **full** | **mean** | 2 | {mean_p:.3f} |" in table
+    # a resumed key made with other settings is refused, not taken for this run
+    argv[argv.index("--demos") + 1] = "3"
+    with pytest.raises(SystemExit, match=re.escape("LunarLander|full|0 with n_demos=2, not 3")):
+        filter_probe.main([*argv, "--out", str(out)])
 
 
 def test_probe_summaries_name_each_set_of_versions_their_records_come_from(tmp_path) -> None:
