@@ -669,3 +669,45 @@ def test_bc_loss_records_its_evaluation_and_refuses_to_resume_with_another(tmp_p
     assert row + "| torch default | 4 | 2 | - | 1 |" in summary
     with pytest.raises(SystemExit, match="evaluated on 2 episodes, not --episodes 3"):
         bc_loss.main([*argv, "--episodes", "3", "--out", str(out)])
+
+
+def test_pixel_probe_crops_the_render_and_keeps_the_state_teacher() -> None:
+    from benchmarks import pixel_probe
+
+    env = pixel_probe.make_env({"crop": [160, 320], "size": [40, 150], "frame_skip": 4})
+    assert env.observation_space.shape == (40, 150, 4)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (40, 150, 4) and obs.dtype == np.uint8
+    # the cart's dark pixels are in the crop (the pole and cart span rows 167-315 of 400)
+    assert obs[..., -1].min() < 64
+    env.close()
+    pairs = pixel_probe.teacher_pairs({"crop": [160, 320], "size": [40, 150]}, 1, seed=0)
+    # the privileged teacher still reads the hidden state: 500 steps = 250 decisions
+    assert pairs["obs"].shape == (250, 4, 40, 150) and set(pairs["acts"]) == {0, 1}
+    assert pairs["states"].shape == (250, 4) and np.abs(pairs["states"][:, 2]).max() < 0.21
+    with pytest.raises(ValueError, match="unknown settings with crop: \\['colour'\\]"):
+        pixel_probe.make_env({"crop": [160, 320], "colour": True})
+
+
+def test_pixel_probe_records_idm_and_bc_probes_and_resumes(tmp_path) -> None:
+    from benchmarks import pixel_probe
+
+    out = tmp_path / "probe.jsonl"
+    argv = ["--lrs", "1e-3", "--steps", "20", "--random", "300", "--trajectories", "1"]
+    argv += ["--episodes", "1", "--bc-designs", "nature-cnn,state", "--out", str(out)]
+    pixel_probe.main(argv)
+    records = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [(r["probe"], r["design"]) for r in records] == [
+        ("idm", "siamese"),
+        ("idm", "early"),
+        ("bc", "nature-cnn"),
+        ("bc", "state"),
+    ]
+    for r in records:
+        assert 0.0 <= r["test_acc"] <= 1.0 and r["versions"]["torch"]
+    assert records[0]["n_train"] == 300 and records[0]["n_test"] == 60
+    assert records[2]["n_train"] == 250 and records[2]["return_mean"] > 0
+    table = out.with_suffix(".md").read_text()
+    assert table.count("| idm |") == 2 and table.count("| bc |") == 2
+    pixel_probe.main(argv)  # every probe is recorded: nothing runs again
+    assert len(out.read_text().splitlines()) == 4
