@@ -7,15 +7,17 @@ imitation's BC, *with* the teacher's true actions, at P 0. This probe separates 
 allow from what the models do. It trains, outside any algorithm, on fixed data:
 
 * ``idm``: M on ``--random`` random transitions, scored on held-out random transitions (other
-  seeds), in two designs: ``siamese`` (the library's :class:`InverseDynamicsModel` with SB3's
+  seeds), in three designs: ``siamese`` (the library's :class:`InverseDynamicsModel` with SB3's
   ``NatureCNN`` encoding each frame stack on its own, the MLP reading ``[phi(s), phi(s') -
-  phi(s)]``) and ``early`` (one ``NatureCNN`` over the channels of ``s_t`` and ``s_t+1``
-  stacked, so its first convolution can compare the two frame stacks pixel by pixel);
+  phi(s)]``), ``early`` (one ``NatureCNN`` over the channels of ``s_t`` and ``s_t+1``
+  stacked, so its first convolution can compare the two frame stacks pixel by pixel) and
+  ``diff`` (early fusion with ``DIFF_GAIN * (s_t+1 - s_t)`` as extra channels);
 * ``bc``: a ``NatureCNN`` policy on the teacher's (frame stack, true action) pairs
   (``--trajectories`` episodes), scored by its return on ``--episodes`` held-out episodes
   (seeds from :data:`sail_sb3.evaluation.EVAL_SEED`), and its action accuracy on held-out
-  teacher pairs; design ``state``: an MLP on the hidden state of the same episodes, the same
-  cloning without the perception.
+  teacher pairs; design ``diff``: the same over the frames and ``DIFF_GAIN`` times the
+  differences of consecutive frames (the velocities made explicit); design ``state``: an MLP
+  on the hidden state of the same episodes, the same cloning without the perception.
 
 Each at the learning rates of ``--lrs`` and the env settings of ``--settings`` (``size`` and
 ``frame_skip`` of ``PixelCartPole-v1``, passed to ``gym.make``). Results go to
@@ -157,6 +159,32 @@ class EarlyFusionIDM(nn.Module):
         return self.head(self.cnn(x))
 
 
+#: Gain on the frame differences of the ``diff`` designs: the action's trace in a 64x64 frame
+#: is a few edge pixels changing by a fraction of the grey range (``sail_sb3.envs.pixels``).
+DIFF_GAIN = 4.0
+
+
+def _diff_cnn(n_channels: int, h: int, w: int, features_dim: int) -> NatureCNN:
+    """A ``NatureCNN`` over ``n_channels`` float channels in [-DIFF_GAIN, DIFF_GAIN]."""
+    space = gym.spaces.Box(-DIFF_GAIN, DIFF_GAIN, (n_channels, h, w), dtype=np.float32)
+    return NatureCNN(space, features_dim=features_dim, normalized_image=True)
+
+
+class DiffIDM(nn.Module):
+    """Early fusion with the difference made explicit: one ``NatureCNN`` over ``s_t``,
+    ``s_t+1`` and ``DIFF_GAIN * (s_t+1 - s_t)``, so the pixels the action moved stand out."""
+
+    def __init__(self, space: gym.spaces.Box, n_actions: int, features_dim: int = 128):
+        super().__init__()
+        c, h, w = space.shape
+        self.cnn = _diff_cnn(3 * c, h, w, features_dim)
+        self.head = nn.Sequential(nn.Linear(features_dim, 64), nn.ReLU(), nn.Linear(64, n_actions))
+
+    def forward(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        x, y = obs.float() / 255.0, next_obs.float() / 255.0
+        return self.head(self.cnn(th.cat([x, y, DIFF_GAIN * (y - x)], dim=1)))
+
+
 class SiameseIDM(nn.Module):
     """The library's image M: :class:`InverseDynamicsModel` with a shared ``NatureCNN``."""
 
@@ -195,6 +223,21 @@ class CnnPolicyNet(nn.Module):
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         return self.head(self.cnn(obs.float() / 255.0))
+
+
+class DiffPolicyNet(nn.Module):
+    """A ``NatureCNN`` policy on a grayscale frame stack and ``DIFF_GAIN`` times the
+    differences of its consecutive frames: the velocities the teacher acts on, made explicit."""
+
+    def __init__(self, space: gym.spaces.Box, n_actions: int):
+        super().__init__()
+        c, h, w = space.shape
+        self.cnn = _diff_cnn(2 * c - 1, h, w, 512)
+        self.head = nn.Linear(512, n_actions)
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        x = obs.float() / 255.0
+        return self.head(self.cnn(th.cat([x, DIFF_GAIN * (x[:, 1:] - x[:, :-1])], dim=1)))
 
 
 def _fit(
@@ -266,7 +309,7 @@ def probe_idm(args: argparse.Namespace, setting: dict[str, Any], lr: float, desi
     space = make_env(setting).observation_space
     chw = gym.spaces.Box(0, 255, _chw(np.zeros((1, *space.shape), np.uint8)).shape[1:], np.uint8)
     th.manual_seed(seed)
-    model = (EarlyFusionIDM if design == "early" else SiameseIDM)(chw, 2)
+    model = {"early": EarlyFusionIDM, "siamese": SiameseIDM, "diff": DiffIDM}[design](chw, 2)
     t0 = time.perf_counter()
     loss = _fit(
         model,
@@ -287,13 +330,16 @@ def probe_idm(args: argparse.Namespace, setting: dict[str, Any], lr: float, desi
     }
 
 
+BC_DESIGNS = {"nature-cnn": CnnPolicyNet, "diff": DiffPolicyNet}
+
+
 def probe_bc(args: argparse.Namespace, setting: dict[str, Any], lr: float, design: str, seed: int):
     train = teacher_pairs(setting, args.trajectories, seed=1000 * seed)
     test = teacher_pairs(setting, 5, seed=500_000 + 1000 * seed)
     chw = gym.spaces.Box(0, 255, train["obs"].shape[1:], np.uint8)
     th.manual_seed(seed)
     on_state = design == "state"
-    policy = StatePolicyNet(2) if on_state else CnnPolicyNet(chw, 2)
+    policy = StatePolicyNet(2) if on_state else BC_DESIGNS[design](chw, 2)
     inputs = "states" if on_state else "obs"
     t0 = time.perf_counter()
     loss = _fit(
@@ -364,11 +410,12 @@ def write_table(records: list[dict[str, Any]], path: Path) -> None:
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(prog="python -m benchmarks.pixel_probe", description=__doc__)
     p.add_argument("--probes", default="idm,bc", help="comma-separated: idm, bc")
-    p.add_argument("--designs", default="siamese,early", help="idm designs: siamese, early")
+    p.add_argument("--designs", default="siamese,early", help="idm designs: siamese, early, diff")
     p.add_argument(
         "--bc-designs",
         default="nature-cnn",
-        help="bc policies: nature-cnn (on the frames), state (an MLP on the hidden state)",
+        help="bc policies: nature-cnn (on the frames), diff (frames and their differences), "
+        "state (an MLP on the hidden state)",
     )
     p.add_argument("--lrs", default="5e-3,3e-4", help="comma-separated Adam learning rates")
     p.add_argument(

@@ -694,20 +694,23 @@ def test_pixel_probe_records_idm_and_bc_probes_and_resumes(tmp_path) -> None:
 
     out = tmp_path / "probe.jsonl"
     argv = ["--lrs", "1e-3", "--steps", "20", "--random", "300", "--trajectories", "1"]
-    argv += ["--episodes", "1", "--bc-designs", "nature-cnn,state", "--out", str(out)]
+    argv += ["--episodes", "1", "--designs", "siamese,early,diff"]
+    argv += ["--bc-designs", "nature-cnn,diff,state", "--out", str(out)]
     pixel_probe.main(argv)
     records = [json.loads(line) for line in out.read_text().splitlines()]
     assert [(r["probe"], r["design"]) for r in records] == [
         ("idm", "siamese"),
         ("idm", "early"),
+        ("idm", "diff"),
         ("bc", "nature-cnn"),
+        ("bc", "diff"),
         ("bc", "state"),
     ]
     for r in records:
         assert 0.0 <= r["test_acc"] <= 1.0 and r["versions"]["torch"]
     assert records[0]["n_train"] == 300 and records[0]["n_test"] == 60
-    assert records[2]["n_train"] == 250 and records[2]["return_mean"] > 0
+    assert records[3]["n_train"] == 250 and records[3]["return_mean"] > 0
     table = out.with_suffix(".md").read_text()
-    assert table.count("| idm |") == 2 and table.count("| bc |") == 2
+    assert table.count("| idm |") == 3 and table.count("| bc |") == 3
     pixel_probe.main(argv)  # every probe is recorded: nothing runs again
-    assert len(out.read_text().splitlines()) == 4
+    assert len(out.read_text().splitlines()) == 6
