@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from pathlib import Path
 from typing import Any
@@ -41,6 +40,8 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.torch_layers import NatureCNN
 from torch import nn
+
+from benchmarks.records import append_record, load_records
 
 RESULTS = Path(__file__).resolve().parent / "results"
 ENV_ID = "PixelCartPole-v1"
@@ -367,20 +368,14 @@ def probe_bc(args: argparse.Namespace, setting: dict[str, Any], lr: float, desig
 def _versions() -> dict[str, str]:
     import stable_baselines3
 
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from sail_sb3.common.compat import cpu_model
+
     return {
         "gymnasium": gym.__version__,
         "stable_baselines3": stable_baselines3.__version__,
         "torch": th.__version__,
         "numpy": np.__version__,
-        "cpu": cpu,
+        "cpu": cpu_model(),
     }
 
 
@@ -434,7 +429,7 @@ def main(argv: list[str] | None = None) -> None:
     th.set_num_threads(1)
     settings = json.loads(args.settings)
     versions = _versions()
-    done = {_key(r) for r in _read(args.out)}
+    done = {_key(r) for r in load_records(args.out)}
     for setting in settings:
         for probe in args.probes.split(","):
             designs = args.designs.split(",") if probe == "idm" else args.bc_designs.split(",")
@@ -457,15 +452,8 @@ def main(argv: list[str] | None = None) -> None:
                         record |= fn(args, setting, lr, design, seed)
                         record["versions"] = versions
                         print(json.dumps(record), flush=True)
-                        with args.out.open("a") as f:
-                            f.write(json.dumps(record) + "\n")
-    write_table(_read(args.out), args.out.with_suffix(".md"))
-
-
-def _read(path: Path) -> list[dict[str, Any]]:
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line]
+                        append_record(args.out, record)
+    write_table(load_records(args.out), args.out.with_suffix(".md"))
 
 
 def _key(record: dict[str, Any]) -> str:
