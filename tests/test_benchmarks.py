@@ -714,3 +714,60 @@ def test_pixel_probe_records_idm_and_bc_probes_and_resumes(tmp_path) -> None:
     assert table.count("| idm |") == 3 and table.count("| bc |") == 3
     pixel_probe.main(argv)  # every probe is recorded: nothing runs again
     assert len(out.read_text().splitlines()) == 6
+
+
+class _Forward:
+    """A policy that always walks forward (MiniGrid action 2 of PixelMiniGrid's three)."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.array([2]), state
+
+
+def test_minigrid_probe_teacher_data_are_the_harness_demonstrations() -> None:
+    from benchmarks import minigrid_probe
+    from sail_sb3.demos import collect_trajectories
+    from sail_sb3.teachers import load_teacher
+
+    env_id = minigrid_probe.ENV_ID
+    data = minigrid_probe.teacher_data(env_id, 5)
+    trajectories = collect_trajectories(load_teacher(env_id, kind="scripted"), env_id, 5, seed=0)
+    actions = np.concatenate([np.asarray(t.acts).reshape(-1) for t in trajectories])
+    np.testing.assert_array_equal(data["actions"], actions)
+    np.testing.assert_array_equal(data["obs"][0], trajectories[0].obs[0])
+    # Empty-6x6: a 4x4 interior less the goal's cell, 4 directions each
+    assert data["free_states"] == 60 and 0 < len(set(data["states"])) <= 60
+
+
+def test_minigrid_probe_finds_a_policy_stuck_against_a_wall(tmp_path) -> None:
+    from benchmarks import minigrid_probe
+
+    episodes = minigrid_probe.trace_episodes(_Forward(), minigrid_probe.ENV_ID, 6)
+    failed = [e for e in episodes if e["return"] <= 0.0]
+    assert failed and all(e["stuck"] and e["policy_action"] == 2 for e in failed)
+    # facing a wall, the shortest-path teacher turns: it never walks into it
+    assert all(e["teacher_action"] in (0, 1) for e in failed)
+    assert all(e["return"] > 0 and not e["stuck"] for e in episodes if e not in failed)
+
+    out = tmp_path / "probe.jsonl"
+    argv = ["--seeds", "0,1", "--demos", "3", "--episodes", "4", "--out", str(out)]
+    calls = []
+
+    def train(algo, env_id, seed, n_demos, timesteps, kwargs):
+        calls.append(seed)
+        return _Forward()
+
+    minigrid_probe.main(argv, train=train)
+    minigrid_probe.main(argv, train=train)  # resumable: both seeds are recorded
+    records = [json.loads(line) for line in out.read_text().splitlines()]
+    assert calls == [0, 1] and [r["seed"] for r in records] == [0, 1]
+    analysis = records[0]["analysis"]
+    assert analysis["label_accuracy"] is None  # no inverse model
+    assert (
+        analysis["failed"]
+        == analysis["stuck"]
+        == sum(s["episodes"] for s in analysis["stuck_states"])
+    )
+    assert (
+        "| PixelMiniGrid-Empty-6x6-v0 | sail | default | 0 | 50000 |"
+        in out.with_suffix(".md").read_text()
+    )
