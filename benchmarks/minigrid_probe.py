@@ -1,7 +1,7 @@
 """Where do LfO policies fail on PixelMiniGrid? Stuck episodes against the teacher's coverage.
 
 In the ``images`` profile SAIL's P on ``PixelMiniGrid-Empty-6x6-v0`` is bimodal over seeds
-(about 0.99 or about 0.72): a run either solves every held-out episode or loses the same
+(about 0.99 or 0.6-0.75): a run either solves every held-out episode or loses the same
 ~15 % of them. This probe trains one cell of the harness (the ``images`` profile's SAIL or
 IUPE configuration, with ``--set`` arguments on top), then reads the MiniGrid state
 (``env.unwrapped.agent_pos`` / ``agent_dir``, which the learner never sees) to say
@@ -177,6 +177,7 @@ def analyse(model: Any, env_id: str, n_demos: int, episodes: int) -> dict[str, A
     eps = trace_episodes(model, env_id, episodes)
     failed = [e for e in eps if e["return"] <= 0.0]
     stuck = Counter(tuple(e["end"]) for e in failed if e["stuck"])
+    at = {tuple(e["end"]): e for e in reversed(failed)}  # an episode ending in each state
     return {
         "teacher_pairs": len(data["states"]),
         "teacher_states": len(seen),
@@ -191,8 +192,8 @@ def analyse(model: Any, env_id: str, n_demos: int, episodes: int) -> dict[str, A
                 "state": list(s),
                 "episodes": n,
                 "in_demonstrations": s in seen,
-                "policy_action": next(e["policy_action"] for e in failed if tuple(e["end"]) == s),
-                "teacher_action": next(e["teacher_action"] for e in failed if tuple(e["end"]) == s),
+                "policy_action": at[s]["policy_action"],
+                "teacher_action": at[s]["teacher_action"],
             }
             for s, n in stuck.most_common()
         ],
