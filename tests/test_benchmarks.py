@@ -771,3 +771,31 @@ def test_minigrid_probe_finds_a_policy_stuck_against_a_wall(tmp_path) -> None:
         "| PixelMiniGrid-Empty-6x6-v0 | sail | default | 0 | 50000 |"
         in out.with_suffix(".md").read_text()
     )
+
+
+def test_bc_budget_cells_are_the_profiles_bc_cells_with_another_n_batches() -> None:
+    from benchmarks.bc_budget import bc_cells
+
+    base = run.build_cells(
+        run.PROFILES["continuous"],
+        algos=["bc"],
+        envs=["Pendulum-v1"],
+        seeds=2,
+        demos=None,
+        teacher="auto",
+    )
+    cells = bc_cells("continuous", n_batches=20000, envs=["Pendulum-v1"], seeds=2, demos=None)
+    assert len(cells) == len(base) == 4  # 4 and 25 trajectories, 2 seeds
+    for c, b in zip(cells, base, strict=True):
+        assert c.variant == "20k-batches" and c.key != b.key
+        assert dict(c.kwargs) == {**dict(b.kwargs), "n_batches": 20000}
+        assert (c.env, c.seed, c.n_demos, c.teacher, c.eval_episodes) == (
+            b.env,
+            b.seed,
+            b.n_demos,
+            b.teacher,
+            b.eval_episodes,
+        )
+    assert dict(base[0].kwargs)["n_batches"] != 20000
+    with pytest.raises(ValueError, match="n_batches must be > 0"):
+        bc_cells("continuous", n_batches=0, envs=None, seeds=1, demos=None)
