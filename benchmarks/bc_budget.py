@@ -19,7 +19,7 @@ import dataclasses
 from pathlib import Path
 
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
-from benchmarks.run import PROFILES, build_cells
+from benchmarks.run import PROFILES, _csv, build_cells
 
 
 def bc_cells(
@@ -63,9 +63,9 @@ def main(argv: list[str] | None = None) -> int:
         cells = bc_cells(
             args.profile,
             n_batches=args.n_batches,
-            envs=args.envs.split(",") if args.envs else None,
+            envs=_csv(args.envs) if args.envs else None,
             seeds=args.seeds,
-            demos=[int(n) for n in args.demos.split(",")] if args.demos else None,
+            demos=[int(n) for n in _csv(args.demos)] if args.demos else None,
         )
     except ValueError as e:
         parser.error(str(e))
