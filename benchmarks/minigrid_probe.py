@@ -237,7 +237,8 @@ def render_table(records: list[dict[str, Any]]) -> str:
         "Greedy held-out episodes (reset seeds from `EVAL_SEED`); *stuck*: a failing episode "
         f"whose last {STUCK_STEPS} steps left the agent's (x, y, direction) unchanged. "
         "States are (x, y, direction), direction 0 east, 1 south, 2 west, 3 north; actions "
-        "0 left, 1 right, 2 forward.",
+        "0 left, 1 right, 2 forward (DoorKey: also 3 pickup, 4 toggle; its layout changes "
+        "with the reset seed, and a state there is only the agent's (x, y, direction)).",
         "",
         "| env | algo | variant | seed | steps | teacher states / free | M labels right | "
         "pi = teacher on its states | failed / episodes | stuck | stuck at (state: episodes, "
