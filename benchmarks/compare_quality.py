@@ -18,6 +18,13 @@ demonstrations, budget and seed, e.g. full SAIL against its loop on HalfCheetah:
         benchmarks/results/grid-mujoco.jsonl --algo sail --variants loop-only,default
 
 and adds rliable's probability that a run of ``B`` beats a run of ``A``, with its CI.
+``--demos A,B`` pairs by the number of teacher trajectories the same way (A's cells in the
+first file with B's in the second, matched by env, variant, budget and seed), alone or with
+``--variants``, e.g. SAIL's kept iterate at 4 against 25 trajectories on Hopper::
+
+    python -m benchmarks.compare_quality benchmarks/results/grid-mujoco-1m.jsonl \
+        benchmarks/results/grid-mujoco-1m.jsonl --algo sail --variants select-time,select-time \
+        --demos 4,25
 """
 
 from __future__ import annotations
@@ -34,17 +41,25 @@ from sail_sb3.common.compat import canonical_env_name
 
 
 def _by_cell(
-    path: Path, *, variant: str | None = None, algo: str | None = None
+    path: Path,
+    *,
+    variant: str | None = None,
+    algo: str | None = None,
+    demos: int | None = None,
 ) -> dict[tuple[str, str, int, int, int], float]:
-    """P of each cell; with ``variant``, only that variant's cells, keyed without its name."""
+    """P of each cell; with ``variant`` (``demos``), only that variant's cells (those with that
+    many trajectories), keyed without its name (with 0 trajectories)."""
     out = {}
     for r in load_records(path):
         if algo is not None and r["algo"] != algo:
             continue
         if variant is not None and r["variant"] != variant:
             continue
+        if demos is not None and r["n_demos"] != demos:
+            continue
         label = "" if variant is not None else r["variant"]
-        key = (canonical_env_name(r["env"]), label, r["n_demos"], r["timesteps"], r["seed"])
+        n = 0 if demos is not None else r["n_demos"]
+        key = (canonical_env_name(r["env"]), label, n, r["timesteps"], r["seed"])
         out[key] = float(r["p"])
     return out
 
@@ -62,16 +77,20 @@ def compare(
     *,
     resamples: int = 10_000,
     variants: tuple[str, str] | None = None,
+    demos: tuple[int, int] | None = None,
     algo: str | None = None,
 ) -> list[str]:
-    """Markdown rows comparing the cells present in both files (or, with ``variants``, the
-    first variant's cells in ``before`` with the second's in ``after``)."""
+    """Markdown rows comparing the cells present in both files (or, with ``variants`` and/or
+    ``demos``, the first configuration's cells in ``before`` with the second's in ``after``)."""
     va, vb = variants or (None, None)
-    a, b = _by_cell(before, variant=va, algo=algo), _by_cell(after, variant=vb, algo=algo)
+    na, nb = demos or (None, None)
+    a = _by_cell(before, variant=va, algo=algo, demos=na)
+    b = _by_cell(after, variant=vb, algo=algo, demos=nb)
     common = sorted(set(a) & set(b))
     rng = np.random.default_rng(0)
-    if variants is not None:
-        return _compare_variants(a, b, common, variants, rng, resamples)
+    if variants is not None or demos is not None:
+        names = (_config_name(va, na), _config_name(vb, nb))
+        return _compare_variants(a, b, common, names, rng, resamples, demos=demos)
     rows = [
         "| env | variant | demos | env steps | seeds | P before | P after | after - before "
         "(per seed) | mean diff [95% CI] |",
@@ -93,6 +112,14 @@ def compare(
     return rows
 
 
+def _config_name(variant: str | None, demos: int | None) -> str:
+    """How a table names one side of a paired comparison."""
+    parts = ([variant] if variant is not None else []) + (
+        [f"{demos} traj"] if demos is not None else []
+    )
+    return ", ".join(parts)
+
+
 def _compare_variants(
     a: dict[tuple[str, str, int, int, int], float],
     b: dict[tuple[str, str, int, int, int], float],
@@ -100,7 +127,11 @@ def _compare_variants(
     variants: tuple[str, str],
     rng: np.random.Generator,
     resamples: int,
+    demos: tuple[int, int] | None = None,
 ) -> list[str]:
+    """Rows of a paired comparison; ``variants`` names the two sides. Paired by trajectory
+    counts (``demos``), the demos column shows both counts; not paired by variant, the env
+    column names the variant."""
     from benchmarks import stats
 
     va, vb = variants
@@ -109,17 +140,19 @@ def _compare_variants(
         f"mean diff [95% CI] | P({vb} > {va}) [95% CI] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    groups: dict[tuple[str, int, int], list[int]] = {}
-    for env, _, n, steps, seed in common:
-        groups.setdefault((env, n, steps), []).append(seed)
-    for (env, n, steps), seeds in sorted(groups.items()):
-        pa = np.array([a[(env, "", n, steps, s)] for s in seeds])
-        pb = np.array([b[(env, "", n, steps, s)] for s in seeds])
+    groups: dict[tuple[str, str, int, int], list[int]] = {}
+    for env, label, n, steps, seed in common:
+        groups.setdefault((env, label, n, steps), []).append(seed)
+    for (env, label, n, steps), seeds in sorted(groups.items()):
+        pa = np.array([a[(env, label, n, steps, s)] for s in seeds])
+        pb = np.array([b[(env, label, n, steps, s)] for s in seeds])
         diff = pb - pa
         lo, hi = _mean_ci(diff, rng, resamples)
         imp = stats.improvement(pb, pa)
+        where = f"{env} ({label})" if label else env
+        count = f"{demos[0]}, {demos[1]}" if demos is not None else str(n)
         rows.append(
-            f"| {env} | {n} | {steps} | {len(seeds)} | {pa.mean():.3f} ± {pa.std():.3f} | "
+            f"| {where} | {count} | {steps} | {len(seeds)} | {pa.mean():.3f} ± {pa.std():.3f} | "
             f"{pb.mean():.3f} ± {pb.std():.3f} | {', '.join(f'{d:+.3f}' for d in diff)} | "
             f"{diff.mean():+.3f} [{lo:+.3f}, {hi:+.3f}] | {imp.p:.2f} "
             f"[{imp.ci[0]:.2f}, {imp.ci[1]:.2f}] |"
@@ -140,6 +173,12 @@ def main(argv: list[str] | None = None) -> None:
         help="A,B: compare variant A's cells in BEFORE with variant B's in AFTER (the same "
         "file is fine), matched by env, demonstrations, budget and seed",
     )
+    parser.add_argument(
+        "--demos",
+        default=None,
+        help="A,B: compare the cells with A teacher trajectories in BEFORE with those with B in "
+        "AFTER, matched by env, variant (or --variants), budget and seed",
+    )
     parser.add_argument("--algo", default=None, help="only this algorithm's records")
     args = parser.parse_args(argv)
     variants = None
@@ -148,7 +187,15 @@ def main(argv: list[str] | None = None) -> None:
         if len(names) != 2 or not all(names):
             parser.error(f"--variants takes two names, A,B; got {args.variants!r}")
         variants = (names[0], names[1])
-    rows = compare(args.before, args.after, variants=variants, algo=args.algo)
+    demos = None
+    if args.demos is not None:
+        counts = [c.strip() for c in args.demos.split(",")]
+        if len(counts) != 2 or not all(c.isdigit() and int(c) > 0 for c in counts):
+            parser.error(f"--demos takes two positive counts, A,B; got {args.demos!r}")
+        demos = (int(counts[0]), int(counts[1]))
+    rows = compare(args.before, args.after, variants=variants, demos=demos, algo=args.algo)
+    paired = variants is not None or demos is not None
+    sides = list(zip(variants or (None, None), demos or (None, None), strict=True))
     command = shlex.join(sys.argv[1:] if argv is None else argv)
     text = "\n".join(
         [
@@ -157,9 +204,12 @@ def main(argv: list[str] | None = None) -> None:
             f"Written by `python -m benchmarks.compare_quality {command}`: "
             + (
                 "the cells (env, variant, demonstrations, budget, seed) present in both files."
-                if variants is None
-                else f"{variants[0]}'s cells in the first file against {variants[1]}'s in the "
-                "second, matched by (env, demonstrations, budget, seed)."
+                if not paired
+                else f"{_config_name(*sides[0])}'s cells in the first file against "
+                f"{_config_name(*sides[1])}'s in the second, matched by (env, "
+                + ("variant, " if variants is None else "")
+                + ("demonstrations, " if demos is None else "")
+                + "budget, seed)."
             ),
         ]
     )

@@ -472,6 +472,44 @@ def test_compare_quality_variants_pairs_seeds_and_scores_improvement(tmp_path) -
         compare_quality.main([str(path), str(path), "--variants", "default"])
 
 
+def test_compare_quality_demos_pairs_trajectory_counts_within_a_variant(tmp_path) -> None:
+    import json
+
+    from benchmarks import compare_quality
+
+    path = tmp_path / "grid.jsonl"
+    rows = [
+        dict(algo="sail", env="Hopper-v4", variant=v, n_demos=n, seed=s, timesteps=10, p=p)
+        for v, n, s, p in [
+            ("select-time", 4, 0, 0.9),
+            ("select-time", 25, 0, 0.6),
+            ("select-time", 4, 1, 0.2),
+            ("select-time", 25, 1, 0.4),
+            ("select-time", 25, 2, 0.5),  # no 4-trajectory pair: left out
+            ("default", 4, 0, 0.1),  # another variant: its own row
+            ("default", 25, 0, 0.3),
+        ]
+    ]
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    table = compare_quality.compare(path, path, demos=(4, 25), algo="sail")
+    cells = {
+        r.strip("|").split("|")[0].strip(): [c.strip() for c in r.strip("|").split("|")]
+        for r in table[2:]
+    }
+    assert set(cells) == {"Hopper (default)", "Hopper (select-time)"}
+    assert cells["Hopper (select-time)"][1:4] == ["4, 25", "10", "2"]
+    assert cells["Hopper (select-time)"][6] == "-0.300, +0.200"
+    assert cells["Hopper (default)"][6] == "+0.200"
+    # with --variants too, one row per env, the variants named on each side
+    both = compare_quality.compare(
+        path, path, variants=("default", "select-time"), demos=(4, 25), algo="sail"
+    )
+    assert len(both) == 3 and "P default, 4 traj" in both[0]
+    assert [c.strip() for c in both[2].strip("|").split("|")][6] == "+0.500"
+    with pytest.raises(SystemExit):
+        compare_quality.main([str(path), str(path), "--demos", "4,x"])
+
+
 def test_idm_labels_refuses_an_env_without_box_actions() -> None:
     from benchmarks import idm_labels
 
