@@ -510,6 +510,55 @@ def test_compare_quality_demos_pairs_trajectory_counts_within_a_variant(tmp_path
         compare_quality.main([str(path), str(path), "--demos", "4,x"])
 
 
+def test_selection_rank_counts_pairs_within_a_configuration(tmp_path) -> None:
+    import json
+
+    from benchmarks import selection_rank
+
+    def row(env: str, variant: str, seed: int, score: float | None, p: float) -> dict:
+        stats = {} if score is None else {"selected_score": score}
+        return dict(
+            algo="sail", env=env, variant=variant, n_demos=4, seed=seed, timesteps=10**6,
+            p=p, final_stats=stats,
+        )  # fmt: skip
+
+    rows = [
+        row("Hopper-v4", "select-time", 0, 0.1, 0.9),
+        row("Hopper-v4", "select-time", 1, 0.3, 0.2),
+        row("Hopper-v4", "select-time", 2, 0.2, 0.5),
+        row("Hopper-v4", "select-time", 3, 0.5, 0.4),  # 0.5 > 0.3 but 0.4 > 0.2: wrong
+        row("Hopper-v4", "default", 0, None, 0.3),  # no kept score: not a run of this
+        # another env: its scores are never compared with Hopper's
+        row("HalfCheetah-v4", "select-time", 0, 0.9, 0.8),
+        row("HalfCheetah-v4", "select-time", 1, 0.8, 0.8),  # tied P: no pair
+        row("HalfCheetah-v4", "select-time", 2, 0.7, 0.1),
+    ]
+    path = tmp_path / "grid.jsonl"
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    found = selection_rank.groups(selection_rank.load_records(path), min_runs=3)
+    assert [(g.env, g.variant, g.seeds) for g in found] == [
+        ("HalfCheetah", "select-time", (0, 1, 2)),
+        ("Hopper", "select-time", (0, 1, 2, 3)),
+    ]
+    cheetah, hopper = found
+    assert selection_rank.ordered_pairs(hopper.scores, hopper.p) == (5, 1)
+    assert selection_rank.ordered_pairs(cheetah.scores, cheetah.p) == (0, 2)
+    # a score that orders every pair right beats almost every shuffle; one that orders none
+    # right is matched or beaten by every shuffle
+    rng = np.random.default_rng(0)
+    perfect = selection_rank.Group("X", "sail", "v", 4, 10, (0, 1, 2, 3, 4), (1, 2, 3, 4, 5),
+                                   (5, 4, 3, 2, 1))  # fmt: skip
+    assert selection_rank.permutation_p([perfect], rng=rng, resamples=2000) < 0.02
+    assert selection_rank.permutation_p([cheetah], rng=rng, resamples=200) == 1.0
+    table = selection_rank.table(found, rng=rng, resamples=200)
+    assert "5 of 6" in table[-2] and "+0.67" in table[-2]
+    assert "5 of 8" in table[-1] and "+0.25" in table[-1]
+    with pytest.raises(ValueError, match="seed 0"):
+        selection_rank.groups(selection_rank.load_records(path) * 2)
+    with pytest.raises(SystemExit):
+        selection_rank.main([str(path), "--min-runs", "5"])  # no configuration has 5 runs
+
+
 def test_idm_labels_refuses_an_env_without_box_actions() -> None:
     from benchmarks import idm_labels
 
