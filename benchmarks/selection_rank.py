@@ -5,7 +5,9 @@
 stores that distance as ``final_stats.selected_score``. Within one run the score picks the
 iterate (``benchmarks.selection_probe`` measures that); this script asks the question *across*
 runs of one configuration: does a run whose kept iterate scored lower also get a higher P? If
-so, a user without a reward can tell which of several seeds to keep.
+so, a user without a reward can tell which of several seeds to keep: the table gives, next to
+the mean P of a configuration, the P of its run with the lowest score (the one such a user
+would keep, at the cost of training every seed).
 
 Runs are grouped by configuration (env, algorithm, variant, trajectories, budget); scores are
 compared only within a group (a distance on Hopper's states says nothing about one on
@@ -125,9 +127,9 @@ def _p(value: float, resamples: int) -> str:
 def table(groups_: Sequence[Group], *, rng: np.random.Generator, resamples: int) -> list[str]:
     """Markdown rows: one per configuration, then the pooled row."""
     rows = [
-        "| configuration | runs | kept score -> P, by score | pairs ordered right | "
-        "gamma | permutation p |",
-        "|---|---|---|---|---|---|",
+        "| configuration | runs | kept score -> P, by score | mean P | P of the lowest score | "
+        "pairs ordered right | gamma | permutation p |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     total_right = total_wrong = 0
     for g in groups_:
@@ -141,11 +143,12 @@ def table(groups_: Sequence[Group], *, rng: np.random.Generator, resamples: int)
         )
         rows.append(
             f"| {g.env}, {g.algo} `{g.variant}`, {g.n_demos} traj, {budget} | {len(g.p)} | "
-            f"{pairs} | {right} of {right + wrong} | {_gamma(right, wrong)} | "
+            f"{pairs} | {np.mean(g.p):.3f} | {g.p[int(np.argmin(g.scores))]:.3f} | "
+            f"{right} of {right + wrong} | {_gamma(right, wrong)} | "
             f"{_p(permutation_p([g], rng=rng, resamples=resamples), resamples)} |"
         )
     rows.append(
-        f"| **all, pairs within a configuration** | {sum(len(g.p) for g in groups_)} | - | "
+        f"| **all, pairs within a configuration** | {sum(len(g.p) for g in groups_)} | - | - | - | "
         f"**{total_right} of {total_right + total_wrong}** | "
         f"**{_gamma(total_right, total_wrong)}** | "
         f"**{_p(permutation_p(groups_, rng=rng, resamples=resamples), resamples)}** |"

@@ -552,6 +552,7 @@ def test_selection_rank_counts_pairs_within_a_configuration(tmp_path) -> None:
     assert selection_rank.permutation_p([cheetah], rng=rng, resamples=200) == 1.0
     table = selection_rank.table(found, rng=rng, resamples=200)
     assert "5 of 6" in table[-2] and "+0.67" in table[-2]
+    assert "| 0.500 | 0.900 |" in table[-2]  # mean P; P of the run with the lowest score
     assert "5 of 8" in table[-1] and "+0.25" in table[-1]
     with pytest.raises(ValueError, match="seed 0"):
         selection_rank.groups(selection_rank.load_records(path) * 2)
