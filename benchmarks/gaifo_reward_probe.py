@@ -1,0 +1,222 @@
+"""Why does GAIfO end below random on goal-reaching tasks? Its reward's sign, against controls.
+
+``imitation``'s GAIL (and :class:`sail_sb3.gaifo.GAIfO`, which is it with a state-only
+discriminator) rewards the generator with ``-log(1 - D(s, s'))`` (``D``: the probability that
+a transition is the teacher's), a positive number on every step: each extra step pays, so on a
+task whose episode ends when the goal is reached (MovingDot, MiniGrid) the generator can gain
+by never reaching it. On the ``images`` profile GAIfO's held-out episodes all run out of time
+on MovingDot (P -0.98 on 5 of 5 seeds, at 30k and 150k env steps). This probe trains the
+profile's GAIfO cell (the same generator, discriminator, demonstrations and budget) with the
+generator's reward replaced, per run, by one function of the discriminator's logit ``L`` or by
+a constant:
+
+* ``gail``: ``-log(1 - D) = softplus(L) > 0`` (imitation's, what the profile runs);
+* ``log-d``: ``log D = -softplus(-L) < 0`` (every step costs; the teacher-like ones least);
+* ``logit``: ``L = log D - log(1 - D)`` (AIRL's form, either sign);
+* ``plus-one``: ``+1`` on every step, no discriminator (a pure survival bonus);
+* ``minus-one``: ``-1`` on every step, no discriminator (MovingDot's own reward: PPO on the
+  task's reward, an upper reference, not imitation).
+
+If ``gail`` behaves as ``plus-one``, the collapse is the sign of the reward, not the
+discriminator or the pixels. Each run is evaluated like a benchmark cell (100 held-out
+episodes at ``EVAL_SEED``, P against the profile's random and teacher returns), with the share
+of those episodes that reach the goal (end before the time limit).
+
+    python -m benchmarks.gaifo_reward_probe --env MovingDot-v0 --seeds 0 \\
+        --rewards gail,plus-one,log-d,logit,minus-one
+
+Records (one per env, reward and seed) go to ``benchmarks/results/gaifo_reward_probe.jsonl``
+(resumable), the summary to ``gaifo_reward_probe.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks.harness import RESULTS_DIR, _make_algo, load_records, prepare
+from benchmarks.probes import run_missing, write_summary
+from benchmarks.run import PROFILES, build_cells
+from sail_sb3.common.compat import resolve_env_id, versions
+from sail_sb3.demos import load_demonstrations
+from sail_sb3.evaluation import evaluate, performance
+
+OUT = RESULTS_DIR / "gaifo_reward_probe.jsonl"
+
+
+def _softplus(x: np.ndarray) -> np.ndarray:
+    return np.logaddexp(0.0, x)
+
+
+#: reward name -> the generator's reward from the discriminator's logit (``None``: a constant,
+#: the logit is not read).
+REWARDS: dict[str, Callable[[np.ndarray], np.ndarray] | float] = {
+    "gail": _softplus,
+    "log-d": lambda logit: -_softplus(-logit),
+    "logit": lambda logit: logit,
+    "plus-one": 1.0,
+    "minus-one": -1.0,
+}
+
+
+def set_reward(model: Any, name: str) -> None:
+    """Replace the reward the generator's env returns by ``REWARDS[name]``; the discriminator
+    trains as before (on the generator's transitions and the teacher's)."""
+    form = REWARDS[name]
+    wrapper = model.trainer.venv_wrapped  # imitation's RewardVecEnvWrapper
+    if name == "gail":
+        return  # imitation's own reward: nothing to replace
+    if isinstance(form, float):
+        value = form
+
+        def reward_fn(obs: Any, acts: Any, next_obs: Any, dones: Any) -> np.ndarray:
+            return np.full(len(obs), value, dtype=np.float32)
+
+    else:
+        transform = form
+
+        def reward_fn(obs: Any, acts: Any, next_obs: Any, dones: Any) -> np.ndarray:
+            logit = model.reward_net.predict_processed(obs, acts, next_obs, dones)
+            return transform(np.asarray(logit, dtype=np.float64)).astype(np.float32)
+
+    wrapper.reward_fn = reward_fn
+
+
+def _cell(env: str, seed: int, budget: str) -> Any:
+    profile = PROFILES["images"]
+    cells = build_cells(
+        profile, algos=["gaifo"], envs=[env], seeds=seed + 1, demos=None, teacher="auto"
+    )
+    for cell in cells:
+        if cell.seed == seed and cell.variant == budget:
+            return cell
+    names = sorted({c.variant for c in cells})
+    raise SystemExit(f"the images profile has no GAIfO {budget!r} cell on {env}: {names}")
+
+
+def _time_limit(env: str) -> int:
+    """The env's episode step limit (gymnasium's ``TimeLimit`` or MiniGrid's ``max_steps``)."""
+    import gymnasium as gym
+
+    made = gym.make(resolve_env_id(env))
+    try:
+        limit = made.spec.max_episode_steps if made.spec is not None else None
+        limit = limit or getattr(made.unwrapped, "max_steps", None)
+    finally:
+        made.close()
+    if not limit:
+        raise SystemExit(f"{env} has no step limit: 'reaching the goal' is not defined")
+    return int(limit)
+
+
+def probe(env: str, seed: int, reward: str, budget: str, cache: Path) -> dict[str, Any]:
+    """Train the profile's GAIfO cell with ``reward``; its record."""
+    import torch
+
+    torch.set_num_threads(1)
+    cell = _cell(env, seed, budget)
+    prepared = prepare(env, cell.n_demos, cell.teacher, cell.eval_episodes, cache)
+    model = _make_algo(cell, load_demonstrations(prepared["demos"]), prepared)
+    set_reward(model, reward)
+    start = time.perf_counter()
+    model.learn(cell.timesteps)
+    train_wall = time.perf_counter() - start
+    res = evaluate(model, env, n_episodes=cell.eval_episodes)
+    limit = _time_limit(env)
+    return {
+        "key": f"{env}|{reward}|{seed}",
+        "env": env,
+        "reward": reward,
+        "seed": seed,
+        "budget": budget,
+        "timesteps": cell.timesteps,
+        "n_demos": cell.n_demos,
+        "kwargs": dict(cell.kwargs),
+        "aer": res.mean_return,
+        "p": performance(res.mean_return, prepared["random"], prepared["teacher"]),
+        "random_return": prepared["random"],
+        "teacher_return": prepared["teacher"],
+        "reached_goal": float(np.mean(np.asarray(res.lengths) < limit)),
+        "mean_length": float(np.mean(res.lengths)),
+        "time_limit": limit,
+        "discriminator_accuracy": model.last_train_stats.get("discriminator_accuracy"),
+        "env_steps": int(model.num_timesteps),
+        "train_wall_s": round(train_wall, 2),
+        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "versions": versions(),
+    }
+
+
+def table(records: list[dict[str, Any]]) -> list[str]:
+    rows = [
+        "| env | generator's reward | seeds | P (per seed) | held-out episodes reaching the "
+        "goal | mean length (limit) | D accuracy at the end | train s |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    order = {name: i for i, name in enumerate(REWARDS)}
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in records:
+        groups.setdefault((r["env"], r["reward"]), []).append(r)
+    for (env, reward), runs in sorted(groups.items(), key=lambda kv: (kv[0][0], order[kv[0][1]])):
+        runs.sort(key=lambda r: r["seed"])
+        acc = [r["discriminator_accuracy"] for r in runs if r["discriminator_accuracy"] is not None]
+        rows.append(
+            f"| {env} | `{reward}` | {len(runs)} | "
+            + ", ".join(f"{r['p']:.3f}" for r in runs)
+            + " | "
+            + ", ".join(f"{r['reached_goal']:.2f}" for r in runs)
+            + f" | {np.mean([r['mean_length'] for r in runs]):.1f} ({runs[0]['time_limit']}) | "
+            + (", ".join(f"{a:.2f}" for a in acc) if acc else "-")
+            + " | "
+            + ", ".join(f"{r['train_wall_s']:.0f}" for r in runs)
+            + " |"
+        )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--env", default="MovingDot-v0", help="an env of the images profile")
+    parser.add_argument("--seeds", default="0", help="comma-separated seeds")
+    parser.add_argument("--rewards", default=",".join(REWARDS), help="comma-separated names")
+    parser.add_argument(
+        "--budget", default="equal-budget", help="the profile's GAIfO cell: equal-budget or 5x"
+    )
+    parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--cache", type=Path, default=RESULTS_DIR / "data")
+    args = parser.parse_args(argv)
+    rewards = [r.strip() for r in args.rewards.split(",")]
+    unknown = [r for r in rewards if r not in REWARDS]
+    if unknown:
+        parser.error(f"unknown --rewards {unknown}; known: {', '.join(REWARDS)}")
+    seeds = [int(s) for s in args.seeds.split(",")]
+    budget = "5x-budget" if args.budget == "5x" else args.budget
+    jobs = {
+        f"{args.env}|{reward}|{seed}": (
+            lambda reward=reward, seed=seed: [probe(args.env, seed, reward, budget, args.cache)]
+        )
+        for seed in seeds
+        for reward in rewards
+    }
+    run_missing(args.out, jobs)
+    write_summary(
+        args.out,
+        table(load_records(args.out)),
+        argv,
+        "gaifo_reward_probe",
+        "the images profile's GAIfO cell (generator, discriminator, 25 teacher trajectories, "
+        "budget) with the generator's reward replaced; P and the share of 100 held-out "
+        "episodes (EVAL_SEED) that reach the goal before the time limit.",
+    )
+
+
+if __name__ == "__main__":
+    main()
