@@ -560,6 +560,48 @@ def test_selection_rank_counts_pairs_within_a_configuration(tmp_path) -> None:
         selection_rank.main([str(path), "--min-runs", "5"])  # no configuration has 5 runs
 
 
+@requires_imitation
+def test_gaifo_reward_probe_replaces_the_generator_reward_the_env_returns() -> None:
+    """Each form is the function of the discriminator's logit it names, on the transitions the
+    generator's env steps (imitation's reward wrapper), and ``gail`` is imitation's own."""
+    from benchmarks import gaifo_reward_probe as probe
+    from sail_sb3.demos import collect_trajectories
+    from sail_sb3.gaifo import GAIfO
+    from sail_sb3.teachers import scripted_teacher
+
+    demos = collect_trajectories(scripted_teacher("CartPole-v1"), "CartPole-v1", 2)
+    model = GAIfO(
+        "MlpPolicy", "CartPole-v1", demonstrations=demos, seed=0, allow_variable_horizon=True,
+        n_envs=2, demo_batch_size=64, n_disc_updates_per_round=2,
+        gen_kwargs={"batch_size": 64, "n_steps": 32},
+    )  # fmt: skip
+    model.learn(64)  # the discriminator off its initial weights
+    venv = model.trainer.venv_wrapped
+    imitation_reward = venv.reward_fn
+    model.trainer.venv_buffering.pop_trajectories()  # imitation refuses a reset before
+    obs = venv.reset()
+    rewards = {}
+    for name in probe.REWARDS:  # one step each, from CartPole's start: no episode ends
+        venv.reward_fn = imitation_reward
+        probe.set_reward(model, name)
+        acts = np.array([0, 1])
+        next_obs, rew, done, _ = venv.step(acts)
+        assert not done.any()
+        logit = model.reward_net.predict_processed(obs, acts, next_obs, np.zeros(2, bool))
+        rewards[name] = (np.asarray(rew, dtype=np.float64), np.asarray(logit, np.float64))
+        obs = next_obs
+    rew, logit = rewards["gail"]
+    np.testing.assert_allclose(rew, np.logaddexp(0, logit), rtol=1e-5)
+    assert (rew > 0).all()
+    rew, logit = rewards["log-d"]
+    np.testing.assert_allclose(rew, -np.logaddexp(0, -logit), rtol=1e-5)
+    assert (rew < 0).all()
+    np.testing.assert_allclose(rewards["logit"][0], rewards["logit"][1], rtol=1e-5)
+    assert (rewards["plus-one"][0] == 1).all() and (rewards["minus-one"][0] == -1).all()
+    with pytest.raises(SystemExit):
+        probe.main(["--rewards", "gail,survival"])
+
+
 def test_idm_labels_refuses_an_env_without_box_actions() -> None:
     from benchmarks import idm_labels
 
