@@ -88,8 +88,8 @@ def set_reward(model: Any, name: str) -> None:
     wrapper.reward_fn = reward_fn
 
 
-def _cell(env: str, seed: int, budget: str) -> Any:
-    profile = PROFILES["images"]
+def _cell(profile_name: str, env: str, seed: int, budget: str) -> Any:
+    profile = PROFILES[profile_name]
     cells = build_cells(
         profile, algos=["gaifo"], envs=[env], seeds=seed + 1, demos=None, teacher="auto"
     )
@@ -97,7 +97,7 @@ def _cell(env: str, seed: int, budget: str) -> Any:
         if cell.seed == seed and cell.variant == budget:
             return cell
     names = sorted({c.variant for c in cells})
-    raise SystemExit(f"the images profile has no GAIfO {budget!r} cell on {env}: {names}")
+    raise SystemExit(f"the {profile_name} profile has no GAIfO {budget!r} cell on {env}: {names}")
 
 
 def _time_limit(env: str) -> int:
@@ -115,12 +115,14 @@ def _time_limit(env: str) -> int:
     return int(limit)
 
 
-def probe(env: str, seed: int, reward: str, budget: str, cache: Path) -> dict[str, Any]:
-    """Train the profile's GAIfO cell with ``reward``; its record."""
+def probe(
+    env: str, seed: int, reward: str, budget: str, cache: Path, profile: str = "images"
+) -> dict[str, Any]:
+    """Train ``profile``'s GAIfO cell with ``reward``; its record."""
     import torch
 
     torch.set_num_threads(1)
-    cell = _cell(env, seed, budget)
+    cell = _cell(profile, env, seed, budget)
     prepared = prepare(env, cell.n_demos, cell.teacher, cell.eval_episodes, cache)
     model = _make_algo(cell, load_demonstrations(prepared["demos"]), prepared)
     set_reward(model, reward)
@@ -130,10 +132,11 @@ def probe(env: str, seed: int, reward: str, budget: str, cache: Path) -> dict[st
     res = evaluate(model, env, n_episodes=cell.eval_episodes)
     limit = _time_limit(env)
     return {
-        "key": f"{env}|{reward}|{seed}",
+        "key": f"{env if profile == 'images' else f'{profile}:{env}'}|{reward}|{seed}",
         "env": env,
         "reward": reward,
         "seed": seed,
+        "profile": profile,
         "budget": budget,
         "timesteps": cell.timesteps,
         "n_demos": cell.n_demos,
@@ -162,7 +165,9 @@ def table(records: list[dict[str, Any]]) -> list[str]:
     order = {name: i for i, name in enumerate(REWARDS)}
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in records:
-        groups.setdefault((r["env"], r["reward"]), []).append(r)
+        profile = r.get("profile", "images")
+        env = r["env"] if profile == "images" else f"{r['env']} ({profile} profile)"
+        groups.setdefault((env, r["reward"]), []).append(r)
     for (env, reward), runs in sorted(groups.items(), key=lambda kv: (kv[0][0], order[kv[0][1]])):
         runs.sort(key=lambda r: r["seed"])
         acc = [r["discriminator_accuracy"] for r in runs if r["discriminator_accuracy"] is not None]
@@ -184,11 +189,14 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--env", default="MovingDot-v0", help="an env of the images profile")
+    parser.add_argument("--env", default="MovingDot-v0", help="an env of --profile")
+    parser.add_argument("--profile", default="images", help="whose GAIfO cell (benchmarks.run)")
     parser.add_argument("--seeds", default="0", help="comma-separated seeds")
     parser.add_argument("--rewards", default=",".join(REWARDS), help="comma-separated names")
     parser.add_argument(
-        "--budget", default="equal-budget", help="the profile's GAIfO cell: equal-budget or 5x"
+        "--budget",
+        default="equal-budget",
+        help="the profile's GAIfO cell: equal-budget, or its adversarial label (5x-budget)",
     )
     parser.add_argument("--out", type=Path, default=OUT)
     parser.add_argument("--cache", type=Path, default=RESULTS_DIR / "data")
@@ -198,10 +206,12 @@ def main(argv: list[str] | None = None) -> None:
     if unknown:
         parser.error(f"unknown --rewards {unknown}; known: {', '.join(REWARDS)}")
     seeds = [int(s) for s in args.seeds.split(",")]
-    budget = "5x-budget" if args.budget == "5x" else args.budget
+    prefix = args.env if args.profile == "images" else f"{args.profile}:{args.env}"
     jobs = {
-        f"{args.env}|{reward}|{seed}": (
-            lambda reward=reward, seed=seed: [probe(args.env, seed, reward, budget, args.cache)]
+        f"{prefix}|{reward}|{seed}": (
+            lambda reward=reward, seed=seed: [
+                probe(args.env, seed, reward, args.budget, args.cache, args.profile)
+            ]
         )
         for seed in seeds
         for reward in rewards
@@ -212,8 +222,9 @@ def main(argv: list[str] | None = None) -> None:
         table(load_records(args.out)),
         argv,
         "gaifo_reward_probe",
-        "the images profile's GAIfO cell (generator, discriminator, 25 teacher trajectories, "
-        "budget) with the generator's reward replaced; P and the share of 100 held-out "
+        "a profile's GAIfO cell (its generator, discriminator, teacher trajectories and "
+        "budget; the images profile unless a record names another) with the generator's "
+        "reward replaced; P and the share of 100 held-out "
         "episodes (EVAL_SEED) that reach the goal before the time limit.",
     )
 
