@@ -121,7 +121,9 @@ def _gamma(right: int, wrong: int) -> str:
 
 def _p(value: float, resamples: int) -> str:
     floor = 1 / (resamples + 1)
-    return f"< {floor:.1g}" if value <= floor else f"{value:.3f}"
+    if value <= floor:
+        return f"< {floor:.1g}"
+    return f"{value:.4f}" if value < 0.001 else f"{value:.3f}"
 
 
 def table(groups_: Sequence[Group], *, rng: np.random.Generator, resamples: int) -> list[str]:
