@@ -54,8 +54,8 @@ def _softplus(x: np.ndarray) -> np.ndarray:
     return np.logaddexp(0.0, x)
 
 
-#: reward name -> the generator's reward from the discriminator's logit (``None``: a constant,
-#: the logit is not read).
+#: reward name -> the generator's reward as a function of the discriminator's logit, or a
+#: constant (a float: the logit is not read).
 REWARDS: dict[str, Callable[[np.ndarray], np.ndarray] | float] = {
     "gail": _softplus,
     "log-d": lambda logit: -_softplus(-logit),
@@ -68,10 +68,9 @@ REWARDS: dict[str, Callable[[np.ndarray], np.ndarray] | float] = {
 def set_reward(model: Any, name: str) -> None:
     """Replace the reward the generator's env returns by ``REWARDS[name]``; the discriminator
     trains as before (on the generator's transitions and the teacher's)."""
-    form = REWARDS[name]
-    wrapper = model.trainer.venv_wrapped  # imitation's RewardVecEnvWrapper
     if name == "gail":
         return  # imitation's own reward: nothing to replace
+    form = REWARDS[name]
     if isinstance(form, float):
         value = form
 
@@ -85,7 +84,7 @@ def set_reward(model: Any, name: str) -> None:
             logit = model.reward_net.predict_processed(obs, acts, next_obs, dones)
             return transform(np.asarray(logit, dtype=np.float64)).astype(np.float32)
 
-    wrapper.reward_fn = reward_fn
+    model.trainer.venv_wrapped.reward_fn = reward_fn  # imitation's RewardVecEnvWrapper
 
 
 def _cell(profile_name: str, env: str, seed: int, budget: str) -> Any:
@@ -98,6 +97,11 @@ def _cell(profile_name: str, env: str, seed: int, budget: str) -> Any:
             return cell
     names = sorted({c.variant for c in cells})
     raise SystemExit(f"the {profile_name} profile has no GAIfO {budget!r} cell on {env}: {names}")
+
+
+def _key(profile: str, env: str, reward: str, seed: int) -> str:
+    """A record's key: ``env|reward|seed``, the env prefixed by a profile other than images."""
+    return f"{env if profile == 'images' else f'{profile}:{env}'}|{reward}|{seed}"
 
 
 def _time_limit(env: str) -> int:
@@ -132,7 +136,7 @@ def probe(
     res = evaluate(model, env, n_episodes=cell.eval_episodes)
     limit = _time_limit(env)
     return {
-        "key": f"{env if profile == 'images' else f'{profile}:{env}'}|{reward}|{seed}",
+        "key": _key(profile, env, reward, seed),
         "env": env,
         "reward": reward,
         "seed": seed,
@@ -206,9 +210,8 @@ def main(argv: list[str] | None = None) -> None:
     if unknown:
         parser.error(f"unknown --rewards {unknown}; known: {', '.join(REWARDS)}")
     seeds = [int(s) for s in args.seeds.split(",")]
-    prefix = args.env if args.profile == "images" else f"{args.profile}:{args.env}"
     jobs = {
-        f"{prefix}|{reward}|{seed}": (
+        _key(args.profile, args.env, reward, seed): (
             lambda reward=reward, seed=seed: [
                 probe(args.env, seed, reward, args.budget, args.cache, args.profile)
             ]
