@@ -70,7 +70,9 @@ def code_version(repo: Path = REPO_ROOT) -> dict[str, Any]:
     return {"commit": commit, "dirty": None if status is None else bool(status)}
 
 
-def same_code(commit: str | None, other: str | None, repo: Path = REPO_ROOT) -> bool:
+def same_code(
+    commit: str | None, other: str | None, repo: Path = REPO_ROOT, *, algo: str | None = None
+) -> bool:
     """Whether ``commit`` and ``other`` hold the same :data:`CODE_PATHS` (``False`` where
     either is unknown or git cannot tell).
 
@@ -78,14 +80,17 @@ def same_code(commit: str | None, other: str | None, repo: Path = REPO_ROOT) -> 
     syntax trees without docstrings are equal): such a change cannot move a record's numbers.
     So does a change to a ``benchmarks`` module that the modules running the grids' cells
     (:data:`CELL_MODULES`) do not import at either commit (a probe script, the tuner): it
-    runs none of their cells. Any other difference, in a Python file or not, makes other code
-    (every file of the library ``sail_sb3`` included, imported or not).
+    runs none of their cells. With ``algo`` (a record's algorithm, as ``benchmarks.run``
+    names it), so does a change to the sub-package of another algorithm
+    (:data:`ALGORITHM_PACKAGES`), where at both commits nothing else imports that package
+    (:func:`isolated_package`). Any other difference, in a Python file or not, makes other
+    code (every other file of the library ``sail_sb3`` included, imported or not).
     """
     if not commit or not other:
         return False
     if commit == other:
         return True
-    return _same_code(commit, other, str(repo))
+    return _same_code(commit, other, str(repo), algo)
 
 
 def _git(repo: str, *args: str) -> subprocess.CompletedProcess[str] | None:
@@ -98,7 +103,7 @@ def _git(repo: str, *args: str) -> subprocess.CompletedProcess[str] | None:
 
 
 @functools.lru_cache(maxsize=256)
-def _same_code(commit: str, other: str, repo: str) -> bool:
+def _same_code(commit: str, other: str, repo: str, algo: str | None = None) -> bool:
     diff = _git(repo, "diff", "--name-only", "-z", commit, other, "--", *CODE_PATHS)
     if diff is None or diff.returncode != 0:
         return False
@@ -106,6 +111,15 @@ def _same_code(commit: str, other: str, repo: str) -> bool:
     for path in filter(None, diff.stdout.split("\0")):
         if not path.endswith(".py"):
             return False
+        package = _algorithm_package(path)
+        if (
+            algo is not None
+            and package is not None
+            and algo not in ALGORITHM_PACKAGES[package]
+            and isolated_package(package, commit, repo)
+            and isolated_package(package, other, repo)
+        ):
+            continue  # another algorithm's own code: no cell of ``algo`` runs it
         if path.startswith("benchmarks/"):
             if imported is None:
                 imported = _cell_modules(commit, repo) | _cell_modules(other, repo)
@@ -131,6 +145,77 @@ CELL_MODULES = (
     "benchmarks/harness.py",
     "benchmarks/executors.py",
 )
+
+
+#: The library's algorithm sub-packages and the algorithms of ``benchmarks.run`` whose cells
+#: run each (the harness builds an algorithm by its name, ``sail_sb3.<ALGO>``, and imitation's
+#: GAIL with actions on GAIfO's class; BC is imitation's alone). A record of any other algorithm
+#: runs none of a package's code, as long as nothing else imports it
+#: (:func:`isolated_package`); ``tests/test_executors.py`` checks which packages each
+#: algorithm's cells load.
+ALGORITHM_PACKAGES: dict[str, tuple[str, ...]] = {
+    "sail_sb3/sail/": ("sail",),
+    "sail_sb3/bco/": ("bco",),
+    "sail_sb3/iupe/": ("iupe",),
+    "sail_sb3/gaifo/": ("gaifo", "gail"),
+}
+
+
+def _algorithm_package(path: str) -> str | None:
+    return next((p for p in ALGORITHM_PACKAGES if path.startswith(p)), None)
+
+
+def package_importers(package: str, files: Mapping[str, str]) -> list[str]:
+    """The files among ``files`` (path -> Python source) that import the algorithm sub-package
+    ``package`` (a key of :data:`ALGORITHM_PACKAGES`), other than its own files.
+
+    Counted: in ``sail_sb3``, any ``import``/``from ... import`` of the package, a module in it,
+    or its class through the package root (``from sail_sb3 import GAIFO``), anywhere in a file,
+    except in ``sail_sb3/__init__.py`` (whose lazy table is how the harness builds an algorithm
+    by name); in ``benchmarks``, the same at the top level of a module only (the harness imports
+    GAIfO's class inside the function that builds GAIL's cells, which run it). A file that does
+    not parse counts as an importer.
+    """
+    dotted = package.rstrip("/").replace("/", ".")
+    found = []
+    for path, text in sorted(files.items()):
+        if path.startswith(package) or path == "sail_sb3/__init__.py":
+            continue
+        try:
+            tree = ast.parse(text)
+        except (SyntaxError, ValueError):
+            found.append(path)
+            continue
+        nodes = tree.body if path.startswith("benchmarks/") else list(ast.walk(tree))
+        names: list[str] = []
+        for node in nodes:
+            if isinstance(node, ast.Import):
+                names += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names.append(node.module)
+                names += [f"{node.module}.{a.name.lower()}" for a in node.names]
+        if any(n == dotted or n.startswith(dotted + ".") for n in names):
+            found.append(path)
+    return found
+
+
+@functools.lru_cache(maxsize=64)
+def isolated_package(package: str, rev: str, repo: str) -> bool:
+    """Whether at ``rev`` no file of ``sail_sb3`` and no module running the grids' cells
+    (:func:`benchmark_imports` of :data:`CELL_MODULES`) imports ``package``
+    (:func:`package_importers`); ``False`` where git cannot tell."""
+    listing = _git(repo, "ls-tree", "-r", "-z", "--name-only", rev, "--", "sail_sb3")
+    if listing is None or listing.returncode != 0:
+        return False
+    paths = [p for p in listing.stdout.split("\0") if p.endswith(".py")]
+    paths += sorted(_cell_modules(rev, repo))
+    files: dict[str, str] = {}
+    for path in paths:
+        blob = _git(repo, "show", f"{rev}:{path}")
+        if blob is None or blob.returncode != 0:
+            return False
+        files[path] = blob.stdout
+    return not package_importers(package, files)
 
 
 @functools.lru_cache(maxsize=64)

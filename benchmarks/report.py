@@ -139,16 +139,20 @@ def _fmt(x: float | None, digits: int = 2) -> str:
 
 
 @functools.lru_cache(maxsize=256)
-def _same_code(a: str | None, b: str | None) -> bool:
-    return same_code(a, b)
+def _same_code(a: str | None, b: str | None, algo: str | None) -> bool:
+    return same_code(a, b, algo=algo)
 
 
 def made_by(record: dict[str, Any], commit: str | None) -> bool:
     """Whether ``record`` was made by the code of ``commit`` (the same commit, or one whose
-    code files are the same: a later commit that only added results or docs), without
-    uncommitted changes."""
+    code files are the same for the record's algorithm: a later commit that only added
+    results or docs, or changed another algorithm's own sub-package), without uncommitted
+    changes."""
     code = record.get("code") or {}
-    return code.get("dirty") is False and _same_code(code.get("commit"), commit)
+    algo = record.get("algo")
+    return code.get("dirty") is False and _same_code(
+        code.get("commit"), commit, algo if isinstance(algo, str) else None
+    )
 
 
 def _mark(rs: list[dict[str, Any]], commit: str | None) -> str:

@@ -506,6 +506,96 @@ def test_a_benchmark_module_no_grid_imports_is_not_other_code(tmp_path) -> None:
     assert benchmark_imports(["benchmarks/run.py"], files.get) == set(files)
 
 
+def test_another_algorithms_package_is_not_other_code_while_nothing_else_imports_it(
+    tmp_path,
+) -> None:
+    from benchmarks.records import same_code
+
+    def git(*args: str) -> str:
+        cmd = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args]
+        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
+
+    def commit(files: dict[str, str]) -> str:
+        for path, text in files.items():
+            (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+            (tmp_path / path).write_text(text)
+        git("add", "-A")
+        git("commit", "-q", "-m", "x")
+        return git("rev-parse", "HEAD")
+
+    git("init", "-q")
+    base = commit(
+        {
+            "benchmarks/__init__.py": "",
+            "benchmarks/harness.py": "def gail():\n    from sail_sb3.gaifo import GAIfO\n",
+            "sail_sb3/__init__.py": "from sail_sb3.gaifo import GAIFO\n",
+            "sail_sb3/common/lfo.py": "X = 1\n",
+            "sail_sb3/gaifo/gaifo.py": "R = 'gail'\n",
+            "sail_sb3/sail/sail.py": "from sail_sb3.common import lfo\n",
+        }
+    )
+    gaifo = commit({"sail_sb3/gaifo/gaifo.py": "R = 'log-d'\n"})
+    # the records of the algorithms that do not run GAIfO's package keep their code
+    for algo in ("sail", "bco", "iupe", "bc"):
+        assert same_code(base, gaifo, repo=tmp_path, algo=algo), algo
+    # GAIfO's and GAIL's (and a record that does not say) do not
+    for algo in ("gaifo", "gail", None):
+        assert not same_code(base, gaifo, repo=tmp_path, algo=algo), algo
+    # SAIL's own package is other code for SAIL only; the shared code for every algorithm
+    sail = commit({"sail_sb3/sail/sail.py": "from sail_sb3.common import lfo\nY = 2\n"})
+    assert same_code(gaifo, sail, repo=tmp_path, algo="gaifo")
+    assert not same_code(gaifo, sail, repo=tmp_path, algo="sail")
+    shared = commit({"sail_sb3/common/lfo.py": "X = 2\n"})
+    assert not same_code(sail, shared, repo=tmp_path, algo="gaifo")
+    # once other code imports GAIfO's package (the library anywhere, a cell module at its top
+    # level, a module that does not parse), a change to it is everyone's
+    for importer in (
+        {"sail_sb3/common/lfo.py": "X = 2\nfrom sail_sb3.gaifo.gaifo import R\n"},
+        {"sail_sb3/common/lfo.py": "def f():\n    from sail_sb3 import GAIFO\n"},
+        {"benchmarks/harness.py": "import sail_sb3.gaifo\n"},
+        {"sail_sb3/common/lfo.py": "def f(:\n"},
+    ):
+        importing = commit(importer)
+        changed = commit({"sail_sb3/gaifo/gaifo.py": f"R = {importing[:6]!r}\n"})
+        assert not same_code(importing, changed, repo=tmp_path, algo="sail"), importer
+        commit({"sail_sb3/common/lfo.py": "X = 2\n", "benchmarks/harness.py": "\n"})
+
+
+def test_each_algorithms_cells_load_only_its_own_package(tmp_path: Path) -> None:
+    """What :data:`benchmarks.records.ALGORITHM_PACKAGES` claims, on today's code: a smoke
+    cell of each algorithm (its own process) imports the algorithm sub-packages it lists for
+    it, and no other."""
+    from benchmarks.records import ALGORITHM_PACKAGES
+    from sail_sb3.common.compat import imitation_available
+
+    algos = ["sail", "bco", "iupe"] + (["gaifo", "gail", "bc"] if imitation_available() else [])
+    script = (
+        "import json, sys\n"
+        "from benchmarks import run\n"
+        "assert run.main(sys.argv[1:]) == 0\n"
+        "print(json.dumps(sorted(m for m in sys.modules if m.startswith('sail_sb3.'))))\n"
+    )
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    procs = {}
+    for algo in algos:
+        argv = _smoke_grid_command(tmp_path / f"{algo}.jsonl", algos=algo, seeds=1, workers=1)
+        argv = [sys.executable, "-c", script, *argv[3:]]
+        procs[algo] = subprocess.Popen(
+            argv, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
+        )
+        if len(procs) % 2 == 0:  # two at a time, on two cores
+            for proc in procs.values():
+                proc.wait(timeout=600)
+    for algo, proc in procs.items():
+        out, _ = proc.communicate(timeout=600)
+        assert proc.returncode == 0, algo
+        loaded = set(json.loads(out.strip().splitlines()[-1]))
+        assert load_records(tmp_path / f"{algo}.jsonl"), algo
+        for package, runs in ALGORITHM_PACKAGES.items():
+            module = package.rstrip("/").replace("/", ".")
+            assert (module in loaded) == (algo in runs), (algo, module)
+
+
 def test_the_report_marks_runs_made_by_other_code() -> None:
     from benchmarks.records import same_code
     from benchmarks.report import made_by, provenance

@@ -92,6 +92,45 @@ def test_reward_net_ignores_actions(demos) -> None:
 
 
 @requires_imitation
+def test_reward_option_sets_the_generators_reward_not_the_discriminators_training(demos) -> None:
+    models = {}
+    for reward in ("gail", "log-d"):
+        model = GAIFO(
+            "MlpPolicy",
+            ENV,
+            demonstrations=demos,
+            seed=0,
+            allow_variable_horizon=True,
+            reward=reward,
+            **TINY,
+        )
+        assert model.reward == reward
+        model.learn(256)
+        models[reward] = model
+    for reward, model in models.items():
+        tr = placeholder_transitions(load_demonstrations(demos), model.action_space)
+        # what the generator's environment returns: a function of D's logit L on (s, s')
+        logit = model.reward_net.predict_processed(tr.obs, tr.acts, tr.next_obs, tr.dones)
+        got = model.trainer.venv_wrapped.reward_fn(tr.obs, tr.acts, tr.next_obs, tr.dones)
+        want = np.logaddexp(0, logit) if reward == "gail" else -np.logaddexp(0, -logit)
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6)
+        # and what PPO was trained on: positive (a survival bonus) or negative (a step cost)
+        rewards = model.gen_algo.rollout_buffer.rewards
+        assert (rewards > 0).all() if reward == "gail" else (rewards < 0).all()
+    # the first rollout comes from the same initial policy, so D's first round is the same;
+    # the generators, trained on the two rewards, then differ
+    gail, log_d = models["gail"].train_history, models["log-d"].train_history
+    assert gail[0] == log_d[0]
+    assert gail[-1] != log_d[-1]
+
+
+@requires_imitation
+def test_an_unknown_reward_is_refused(demos) -> None:
+    with pytest.raises(ValueError, match=r"reward must be one of \['gail', 'log-d'\]"):
+        GAIFO("MlpPolicy", ENV, demonstrations=demos, reward="airl")
+
+
+@requires_imitation
 def test_save_load_predict_round_trip(demos, tmp_path) -> None:
     model = GAIFO(
         "MlpPolicy", ENV, demonstrations=demos, seed=0, allow_variable_horizon=True, **TINY

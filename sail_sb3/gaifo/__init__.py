@@ -4,5 +4,6 @@ Importing this package never needs ``imitation``; constructing :class:`GAIfO` do
 """
 
 from sail_sb3.gaifo.gaifo import GAIFO, GAIfO, load_generator, placeholder_transitions
+from sail_sb3.gaifo.rewards import REWARDS
 
-__all__ = ["GAIFO", "GAIfO", "load_generator", "placeholder_transitions"]
+__all__ = ["GAIFO", "REWARDS", "GAIfO", "load_generator", "placeholder_transitions"]

@@ -34,6 +34,7 @@ from sail_sb3.common.compat import imitation_available, resolve_env_id
 from sail_sb3.common.images import load_for_space
 from sail_sb3.common.zoo import PPO_CARTPOLE
 from sail_sb3.demos import StateDemonstrations
+from sail_sb3.gaifo.rewards import check_reward, gail_trainer_class
 
 __all__ = ["GAIFO", "GAIfO", "load_generator", "placeholder_transitions"]
 
@@ -145,13 +146,15 @@ class GAIfO:
     **Variable horizon.** ``imitation`` refuses episodes of different lengths unless
     ``allow_variable_horizon=True``; CartPole, MountainCar, Acrobot and LunarLander all terminate
     early, so they need it. It biases the result: when an episode ends is itself information the
-    discriminator never sees, and the learned reward, not the task, decides whether the agent
-    wants episodes to end. GAIL's reward ``-log(1 - D(s, s'))`` is always positive, so every
-    extra step pays: a survival bonus. It helps where the teacher survives as long as possible
-    (CartPole) and hurts where the teacher ends the episode early by reaching a goal (MountainCar,
-    Acrobot, LunarLander), where prolonging the episode is rewarded (see imitation's
-    "variable horizon" documentation). Absorbing states would remove the bias; ``imitation`` does
-    not implement them.
+    discriminator never sees, and the learned reward's sign, not the task, decides whether the
+    agent wants episodes to end. GAIL's reward (``reward="gail"``, the default)
+    ``-log(1 - D(s, s'))`` is always positive, so every extra step pays: a survival bonus. It
+    helps where the teacher survives as long as possible (CartPole) and hurts where the teacher
+    ends the episode early by reaching a goal (MountainCar, Acrobot, a maze), where prolonging
+    the episode is rewarded (see imitation's "variable horizon" documentation).
+    ``reward="log-d"`` (``log D(s, s')``, always negative) turns it into a step cost for those
+    tasks (see :mod:`sail_sb3.gaifo.rewards`). Absorbing states would remove the bias;
+    ``imitation`` does not implement them.
 
     **Budget.** Training runs in rounds of ``n_envs * n_steps`` generator steps: after each
     rollout the discriminator takes ``n_disc_updates_per_round`` steps on ``demo_batch_size``
@@ -185,6 +188,10 @@ class GAIfO:
         gen_replay_buffer_capacity: generator transitions kept for the discriminator
             (``imitation``'s default: one round's worth).
         allow_variable_horizon: let episodes have different lengths (see above).
+        reward: the generator's reward as a function of the discriminator's ``D`` (the
+            probability that a transition is the teacher's): ``"gail"`` (``-log(1 - D)``,
+            positive, imitation's GAIL) or ``"log-d"`` (``log D``, negative); see above and
+            :mod:`sail_sb3.gaifo.rewards`.
         disc_opt_kwargs: keyword arguments of the discriminator's Adam optimiser.
         reward_net_kwargs: extra keyword arguments of ``BasicRewardNet`` (e.g. ``hid_sizes``).
         gail_kwargs: extra keyword arguments of ``imitation``'s ``GAIL``.
@@ -195,7 +202,8 @@ class GAIfO:
 
     Attributes:
         gen_algo: the SB3 generator (what :meth:`save` writes).
-        trainer: ``imitation``'s ``GAIL`` trainer.
+        trainer: ``imitation``'s ``GAIL`` trainer (with ``reward``'s reward).
+        reward: the generator's reward, ``"gail"`` or ``"log-d"``.
         reward_net: the state-only ``BasicRewardNet`` (the discriminator's logits).
         last_train_stats: ``discriminator_accuracy``, ``discriminator_loss``,
             ``generator_loss`` (the generator's PPO loss) of the last round.
@@ -203,7 +211,7 @@ class GAIfO:
 
     Raises:
         ImportError: if ``imitation`` is not installed.
-        ValueError: on an unknown ``gen_algo`` or missing demonstrations.
+        ValueError: on an unknown ``gen_algo`` or ``reward``, or missing demonstrations.
     """
 
     #: Whether the reward net sees actions (``False``: GAIfO). Subclasses that set it ``True``
@@ -225,6 +233,7 @@ class GAIfO:
         n_disc_updates_per_round: int = 8,
         gen_replay_buffer_capacity: int | None = None,
         allow_variable_horizon: bool = False,
+        reward: str = "gail",
         disc_opt_kwargs: Mapping[str, Any] | None = None,
         reward_net_kwargs: Mapping[str, Any] | None = None,
         gail_kwargs: Mapping[str, Any] | None = None,
@@ -233,7 +242,6 @@ class GAIfO:
         device: str = "auto",
     ) -> None:
         _require_imitation()
-        from imitation.algorithms.adversarial.gail import GAIL
         from imitation.rewards.reward_nets import BasicRewardNet, CnnRewardNet
         from imitation.util import logger as imit_logger
         from imitation.util.networks import RunningNorm
@@ -251,6 +259,7 @@ class GAIfO:
                 "GAIfO needs demonstrations= to train; to only predict, use GAIfO.load(path)"
             )
         algo_cls = _on_policy_class(gen_algo)
+        self.reward = check_reward(reward)
         if seed is not None:
             set_random_seed(seed)
         if isinstance(env, str):
@@ -314,7 +323,8 @@ class GAIfO:
             formats.append("tensorboard")
         self.demo_batch_size = min(int(demo_batch_size), len(expert))
         self.n_disc_updates_per_round = int(n_disc_updates_per_round)
-        self.trainer = GAIL(
+        self.trainer = gail_trainer_class()(
+            reward=self.reward,
             demonstrations=expert,
             demo_batch_size=self.demo_batch_size,
             gen_replay_buffer_capacity=gen_replay_buffer_capacity,
