@@ -8,7 +8,8 @@ by never reaching it. On the ``images`` profile GAIfO's held-out episodes all ru
 on MovingDot (P -0.98 on 5 of 5 seeds, at 30k and 150k env steps). This probe trains the
 profile's GAIfO cell (the same generator, discriminator, demonstrations and budget) with the
 generator's reward replaced, per run, by one function of the discriminator's logit ``L`` or by
-a constant:
+a constant. The first two are :class:`~sail_sb3.gaifo.GAIfO`'s ``reward=`` options (the run is
+built with it); the others replace the reward imitation's wrapper returns:
 
 * ``gail``: ``-log(1 - D) = softplus(L) > 0`` (imitation's, what the profile runs);
 * ``log-d``: ``log D = -softplus(-L) < 0`` (every step costs; the teacher-like ones least);
@@ -32,6 +33,7 @@ Records (one per env, reward and seed) go to ``benchmarks/results/gaifo_reward_p
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import resource
 import time
 from collections.abc import Callable
@@ -46,31 +48,41 @@ from benchmarks.run import PROFILES, build_cells
 from sail_sb3.common.compat import resolve_env_id, versions
 from sail_sb3.demos import load_demonstrations
 from sail_sb3.evaluation import evaluate, performance
+from sail_sb3.gaifo.rewards import REWARDS as GAIFO_REWARDS
 
 OUT = RESULTS_DIR / "gaifo_reward_probe.jsonl"
 
 
-def _softplus(x: np.ndarray) -> np.ndarray:
-    return np.logaddexp(0.0, x)
+#: The rewards of :class:`~sail_sb3.gaifo.GAIfO`'s ``reward=`` option, run as the option.
+OPTIONS: tuple[str, ...] = GAIFO_REWARDS
 
-
-#: reward name -> the generator's reward as a function of the discriminator's logit, or a
-#: constant (a float: the logit is not read).
-REWARDS: dict[str, Callable[[np.ndarray], np.ndarray] | float] = {
-    "gail": _softplus,
-    "log-d": lambda logit: -_softplus(-logit),
+#: The controls: reward name -> the generator's reward as a function of the discriminator's
+#: logit, or a constant (a float: the logit is not read).
+CONTROLS: dict[str, Callable[[np.ndarray], np.ndarray] | float] = {
     "logit": lambda logit: logit,
     "plus-one": 1.0,
     "minus-one": -1.0,
 }
 
+#: Every reward name, in the summary's order.
+REWARDS: tuple[str, ...] = (*OPTIONS, *CONTROLS)
+
+
+def make_model(cell: Any, demos: Any, prepared: dict[str, Any], reward: str) -> Any:
+    """The cell's GAIfO, its generator rewarded by ``reward`` (one of :data:`REWARDS`): an
+    option of the constructor, or a control set by :func:`set_reward`."""
+    if reward in OPTIONS:
+        cell = dataclasses.replace(cell, kwargs=(*cell.kwargs, ("reward", reward)))
+    model = _make_algo(cell, demos, prepared)
+    if reward in CONTROLS:
+        set_reward(model, reward)
+    return model
+
 
 def set_reward(model: Any, name: str) -> None:
-    """Replace the reward the generator's env returns by ``REWARDS[name]``; the discriminator
+    """Replace the reward the generator's env returns by ``CONTROLS[name]``; the discriminator
     trains as before (on the generator's transitions and the teacher's)."""
-    if name == "gail":
-        return  # imitation's own reward: nothing to replace
-    form = REWARDS[name]
+    form = CONTROLS[name]
     if isinstance(form, float):
         value = form
 
@@ -128,8 +140,7 @@ def probe(
     torch.set_num_threads(1)
     cell = _cell(profile, env, seed, budget)
     prepared = prepare(env, cell.n_demos, cell.teacher, cell.eval_episodes, cache)
-    model = _make_algo(cell, load_demonstrations(prepared["demos"]), prepared)
-    set_reward(model, reward)
+    model = make_model(cell, load_demonstrations(prepared["demos"]), prepared, reward)
     start = time.perf_counter()
     model.learn(cell.timesteps)
     train_wall = time.perf_counter() - start

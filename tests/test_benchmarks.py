@@ -562,34 +562,36 @@ def test_selection_rank_counts_pairs_within_a_configuration(tmp_path) -> None:
 
 @requires_imitation
 def test_gaifo_reward_probe_replaces_the_generator_reward_the_env_returns() -> None:
-    """Each form is the function of the discriminator's logit it names, on the transitions the
-    generator's env steps (imitation's reward wrapper), and ``gail`` is imitation's own."""
+    """Each reward is the function of the discriminator's logit it names, on the transitions
+    the generator's env steps (imitation's reward wrapper): ``gail`` and ``log-d`` as GAIfO's
+    ``reward=`` option, the controls replacing imitation's reward."""
     from benchmarks import gaifo_reward_probe as probe
+    from benchmarks.harness import Cell
     from sail_sb3.demos import collect_trajectories
-    from sail_sb3.gaifo import GAIfO
     from sail_sb3.teachers import scripted_teacher
 
+    assert probe.OPTIONS == ("gail", "log-d")
     demos = collect_trajectories(scripted_teacher("CartPole-v1"), "CartPole-v1", 2)
-    model = GAIfO(
-        "MlpPolicy", "CartPole-v1", demonstrations=demos, seed=0, allow_variable_horizon=True,
+    kwargs = dict(
         n_envs=2, demo_batch_size=64, n_disc_updates_per_round=2,
         gen_kwargs={"batch_size": 64, "n_steps": 32},
     )  # fmt: skip
-    model.learn(64)  # the discriminator off its initial weights
-    venv = model.trainer.venv_wrapped
-    imitation_reward = venv.reward_fn
-    model.trainer.venv_buffering.pop_trajectories()  # imitation refuses a reset before
-    obs = venv.reset()
+    cell = Cell(
+        algo="gaifo", env="CartPole-v1", seed=0, n_demos=2, timesteps=64, teacher="scripted",
+        variant="equal-budget", kwargs=tuple(sorted(kwargs.items())),
+    )  # fmt: skip
     rewards = {}
     for name in probe.REWARDS:  # one step each, from CartPole's start: no episode ends
-        venv.reward_fn = imitation_reward
-        probe.set_reward(model, name)
+        model = probe.make_model(cell, demos, {}, name)
+        model.learn(64)  # the discriminator off its initial weights
+        venv = model.trainer.venv_wrapped
+        model.trainer.venv_buffering.pop_trajectories()  # imitation refuses a reset before
+        obs = venv.reset()
         acts = np.array([0, 1])
         next_obs, rew, done, _ = venv.step(acts)
         assert not done.any()
         logit = model.reward_net.predict_processed(obs, acts, next_obs, np.zeros(2, bool))
         rewards[name] = (np.asarray(rew, dtype=np.float64), np.asarray(logit, np.float64))
-        obs = next_obs
     rew, logit = rewards["gail"]
     np.testing.assert_allclose(rew, np.logaddexp(0, logit), rtol=1e-5)
     assert (rew > 0).all()
