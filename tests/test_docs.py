@@ -245,6 +245,11 @@ def test_api_reference_documents_every_public_object(site: Path) -> None:
             "sail_sb3.teachers.trained.ObsNormalizedTeacher",
             "sail_sb3.teachers.trained.load_sb3_teacher",
         ],
+        "api/gaifo": [
+            "sail_sb3.gaifo.gaifo.GAIfO",
+            "sail_sb3.gaifo.rewards.gail_trainer_class",
+            "sail_sb3.gaifo.rewards.log_d_reward_net",
+        ],
         "api/evaluation": [
             "sail_sb3.evaluation.evaluate",
             "sail_sb3.evaluation.evaluate_performance",
