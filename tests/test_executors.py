@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -461,22 +462,30 @@ def test_comments_and_docstrings_are_not_other_code(tmp_path) -> None:
     assert not same_code(undocumented, git("rev-parse", "HEAD"), repo=tmp_path)
 
 
-def test_a_benchmark_module_no_grid_imports_is_not_other_code(tmp_path) -> None:
-    from benchmarks.records import benchmark_imports, same_code
+def _repo_committer(root: Path) -> Any:
+    """A new git repository at ``root``, and a function committing ``{path: text}`` files to
+    it that returns the new commit."""
 
     def git(*args: str) -> str:
-        cmd = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args]
+        cmd = ["git", "-C", str(root), "-c", "user.name=t", "-c", "user.email=t@t", *args]
         return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
 
     def commit(files: dict[str, str]) -> str:
         for path, text in files.items():
-            (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
-            (tmp_path / path).write_text(text)
+            (root / path).parent.mkdir(parents=True, exist_ok=True)
+            (root / path).write_text(text)
         git("add", "-A")
         git("commit", "-q", "-m", "x")
         return git("rev-parse", "HEAD")
 
     git("init", "-q")
+    return commit
+
+
+def test_a_benchmark_module_no_grid_imports_is_not_other_code(tmp_path) -> None:
+    from benchmarks.records import benchmark_imports, same_code
+
+    commit = _repo_committer(tmp_path)
     base = commit(
         {
             "benchmarks/__init__.py": "",
@@ -511,19 +520,7 @@ def test_another_algorithms_package_is_not_other_code_while_nothing_else_imports
 ) -> None:
     from benchmarks.records import same_code
 
-    def git(*args: str) -> str:
-        cmd = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args]
-        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
-
-    def commit(files: dict[str, str]) -> str:
-        for path, text in files.items():
-            (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
-            (tmp_path / path).write_text(text)
-        git("add", "-A")
-        git("commit", "-q", "-m", "x")
-        return git("rev-parse", "HEAD")
-
-    git("init", "-q")
+    commit = _repo_committer(tmp_path)
     base = commit(
         {
             "benchmarks/__init__.py": "",
