@@ -197,7 +197,30 @@ def table(records: list[dict[str, Any]]) -> list[str]:
             + ", ".join(f"{r['train_wall_s']:.0f}" for r in runs)
             + " |"
         )
-    return rows
+    return rows + ["", *paired_table(groups)]
+
+
+def paired_table(groups: dict[tuple[str, str], list[dict[str, Any]]]) -> list[str]:
+    """Each reward against ``gail`` on the seeds both ran (at least 2): the mean paired
+    difference of P with its 95% bootstrap CI (``benchmarks.stats``, rliable)."""
+    from benchmarks.stats import summarize
+
+    rows = [
+        "| env | reward against `gail` | seeds | mean P difference [95% CI] |",
+        "|---|---|---|---|",
+    ]
+    for (env, reward), runs in sorted(groups.items()):
+        base = {r["seed"]: r["p"] for r in groups.get((env, "gail"), [])}
+        seeds = sorted(set(base) & {r["seed"] for r in runs})
+        if reward == "gail" or len(seeds) < 2:
+            continue
+        p = {r["seed"]: r["p"] for r in runs}
+        s = summarize([p[k] - base[k] for k in seeds])
+        rows.append(
+            f"| {env} | `{reward}` | {len(seeds)} | "
+            f"{s.mean:+.3f} [{s.mean_ci[0]:+.3f}, {s.mean_ci[1]:+.3f}] |"
+        )
+    return rows if len(rows) > 2 else []
 
 
 def main(argv: list[str] | None = None) -> None:

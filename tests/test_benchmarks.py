@@ -604,6 +604,23 @@ def test_gaifo_reward_probe_replaces_the_generator_reward_the_env_returns() -> N
         probe.main(["--rewards", "gail,survival"])
 
 
+def test_gaifo_reward_probe_pairs_each_reward_with_gail_on_common_seeds() -> None:
+    from benchmarks.gaifo_reward_probe import paired_table
+
+    def runs(reward: str, ps: dict[int, float]) -> list[dict]:
+        return [{"seed": k, "p": v, "reward": reward} for k, v in ps.items()]
+
+    groups = {
+        ("Acrobot", "gail"): runs("gail", {0: 0.0, 1: 0.2, 2: 0.4}),
+        ("Acrobot", "log-d"): runs("log-d", {0: 1.0, 1: 0.9, 3: 0.5}),  # seed 3: no gail run
+        ("Dot", "logit"): runs("logit", {0: 1.0}),  # no gail at all: no row
+    }
+    rows = paired_table(groups)
+    assert len(rows) == 3 and rows[2].startswith("| Acrobot | `log-d` | 2 | +0.850 [")
+    low, high = (float(x) for x in rows[2].split("[")[1].split("]")[0].split(","))
+    assert 0.7 <= low <= 0.85 <= high <= 1.0
+
+
 def test_idm_labels_refuses_an_env_without_box_actions() -> None:
     from benchmarks import idm_labels
 
