@@ -186,14 +186,8 @@ def package_importers(package: str, files: Mapping[str, str]) -> list[str]:
         except (SyntaxError, ValueError):
             found.append(path)
             continue
-        nodes = tree.body if path.startswith("benchmarks/") else list(ast.walk(tree))
-        names: list[str] = []
-        for node in nodes:
-            if isinstance(node, ast.Import):
-                names += [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                names.append(node.module)
-                names += [f"{node.module}.{a.name.lower()}" for a in node.names]
+        nodes = tree.body if path.startswith("benchmarks/") else ast.walk(tree)
+        names = [n.lower() for n in _imported_names(nodes)]
         if any(n == dotted or n.startswith(dotted + ".") for n in names):
             found.append(path)
     return found
@@ -252,14 +246,7 @@ def benchmark_imports(
             tree = ast.parse(text)
         except (SyntaxError, ValueError):
             continue
-        names: list[str] = []
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                names += [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                names.append(node.module)
-                names += [f"{node.module}.{a.name}" for a in node.names]
-        for name in names:
+        for name in _imported_names(ast.walk(tree)):
             parts = name.split(".")
             if parts[0] != package:
                 continue
@@ -267,6 +254,19 @@ def benchmark_imports(
                 stem = "/".join(parts[:i])
                 todo += [f"{stem}.py", f"{stem}/__init__.py"]
     return found
+
+
+def _imported_names(nodes: Iterable[ast.AST]) -> list[str]:
+    """The dotted names ``nodes`` import: ``import a.b`` gives ``a.b``; ``from a import b``
+    gives ``a`` and ``a.b`` (``b`` may be a submodule); relative imports are left out."""
+    names: list[str] = []
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.append(node.module)
+            names += [f"{node.module}.{a.name}" for a in node.names]
+    return names
 
 
 def code_tree(source: str) -> str | None:
