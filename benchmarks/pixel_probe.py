@@ -30,6 +30,7 @@ Each at the learning rates of ``--lrs`` and the env settings of ``--settings`` (
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 from pathlib import Path
@@ -164,6 +165,9 @@ class EarlyFusionIDM(nn.Module):
 #: is a few edge pixels changing by a fraction of the grey range (``sail_sb3.envs.pixels``).
 DIFF_GAIN = 4.0
 
+#: Keypoints per frame of the ``keypoints`` designs (channels of the last convolution).
+KEYPOINTS = 8
+
 
 def _diff_cnn(n_channels: int, h: int, w: int, features_dim: int) -> NatureCNN:
     """A ``NatureCNN`` over ``n_channels`` float channels in [-DIFF_GAIN, DIFF_GAIN]."""
@@ -241,6 +245,91 @@ class DiffPolicyNet(nn.Module):
         return self.head(self.cnn(th.cat([x, DIFF_GAIN * (x[:, 1:] - x[:, :-1])], dim=1)))
 
 
+class SpatialSoftmaxEncoder(nn.Module):
+    """Keypoints per frame: a small CNN (stride 2, 8 channels: ~3x ``NatureCNN``'s cost) over
+    each frame of the stack on its own (shared weights), then a spatial soft-argmax per channel
+    (Levine et al., 2016, "End-to-End Training of Deep Visuomotor Policies"): each channel
+    becomes the expected ``(x, y)`` of its activation, a position finer than a pixel, where
+    ``NatureCNN``'s stride-4 8x8 first layer blurs the cart's and the pole's few pixels.
+    Output: ``n_frames x keypoints x 2`` coordinates in [-1, 1], frame by frame, so the MLP
+    after it sees velocities as differences.
+    With ``standardise`` (designs ``kp-std``) the frames are inverted (CartPole draws dark
+    shapes on white) and each map is standardised over its positions before a learnt inverse
+    temperature; without it (designs ``keypoints``) the maps of a fresh network are flat, its
+    keypoints sit at the centre whatever the frame and the fit stays at chance.
+    """
+
+    def __init__(self, n_frames: int, keypoints: int = KEYPOINTS, *, standardise: bool = False):
+        super().__init__()
+        self.n_frames = n_frames
+        self.standardise = standardise
+        self.convs = nn.Sequential(
+            nn.Conv2d(1, 8, 5, stride=2, padding=2),
+            nn.ReLU(),
+            nn.Conv2d(8, 8, 3, padding=1),
+            nn.ReLU(),
+            nn.Conv2d(8, keypoints, 3, padding=1),
+        )
+        self.temperature = nn.Parameter(th.ones(()))  # a learnt inverse temperature
+        self.features_dim = n_frames * keypoints * 2
+
+    def forward(self, frames: th.Tensor) -> th.Tensor:
+        n, c, h, w = frames.shape
+        x = frames.float().reshape(n * c, 1, h, w) / 255.0
+        if not self.standardise:
+            return spatial_soft_argmax(self.convs(x)).reshape(n, -1)
+        # CartPole renders dark shapes on white: invert, so the shapes are what the maps see
+        maps = self.convs(1.0 - x)
+        # each map standardised over its positions (at initialisation the convolutions' outputs
+        # vary by ~1% over a frame, and their softmax is flat: every keypoint at the centre)
+        mean = maps.mean(dim=(2, 3), keepdim=True)
+        std = maps.std(dim=(2, 3), keepdim=True)
+        return spatial_soft_argmax(self.temperature * (maps - mean) / (std + 1e-6)).reshape(n, -1)
+
+
+def spatial_soft_argmax(maps: th.Tensor) -> th.Tensor:
+    """``(N, K, H, W)`` feature maps to ``(N, K, 2)``: per channel, the ``(x, y)`` expectation
+    of the softmax over its ``H x W`` positions, on a grid from -1 to 1 (left/top to
+    right/bottom)."""
+    n, k, h, w = maps.shape
+    attention = th.softmax(maps.reshape(n, k, h * w), dim=-1).reshape(n, k, h, w)
+    xs = th.linspace(-1.0, 1.0, w, device=maps.device)
+    ys = th.linspace(-1.0, 1.0, h, device=maps.device)
+    x = (attention.sum(dim=2) * xs).sum(dim=-1)
+    y = (attention.sum(dim=3) * ys).sum(dim=-1)
+    return th.stack([x, y], dim=-1)
+
+
+def _mlp(n_in: int, n_out: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Linear(n_in, 256), nn.ReLU(), nn.Linear(256, 256), nn.ReLU(), nn.Linear(256, n_out)
+    )
+
+
+class KeypointPolicyNet(nn.Module):
+    """BC over :class:`SpatialSoftmaxEncoder`'s keypoints of each frame of the stack."""
+
+    def __init__(self, space: gym.spaces.Box, n_actions: int, *, standardise: bool = False):
+        super().__init__()
+        self.encoder = SpatialSoftmaxEncoder(space.shape[0], standardise=standardise)
+        self.head = _mlp(self.encoder.features_dim, n_actions)
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        return self.head(self.encoder(obs))
+
+
+class KeypointIDM(nn.Module):
+    """M over the keypoints of ``s_t`` and ``s_t+1`` (one shared encoder, an MLP on both)."""
+
+    def __init__(self, space: gym.spaces.Box, n_actions: int, *, standardise: bool = False):
+        super().__init__()
+        self.encoder = SpatialSoftmaxEncoder(space.shape[0], standardise=standardise)
+        self.head = _mlp(2 * self.encoder.features_dim, n_actions)
+
+    def forward(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        return self.head(th.cat([self.encoder(obs), self.encoder(next_obs)], dim=-1))
+
+
 def _fit(
     model: nn.Module,
     inputs: list[np.ndarray],
@@ -310,7 +399,7 @@ def probe_idm(args: argparse.Namespace, setting: dict[str, Any], lr: float, desi
     space = make_env(setting).observation_space
     chw = gym.spaces.Box(0, 255, _chw(np.zeros((1, *space.shape), np.uint8)).shape[1:], np.uint8)
     th.manual_seed(seed)
-    model = {"early": EarlyFusionIDM, "siamese": SiameseIDM, "diff": DiffIDM}[design](chw, 2)
+    model = IDM_DESIGNS[design](chw, 2)
     t0 = time.perf_counter()
     loss = _fit(
         model,
@@ -331,7 +420,19 @@ def probe_idm(args: argparse.Namespace, setting: dict[str, Any], lr: float, desi
     }
 
 
-BC_DESIGNS = {"nature-cnn": CnnPolicyNet, "diff": DiffPolicyNet}
+IDM_DESIGNS: dict[str, Any] = {
+    "early": EarlyFusionIDM,
+    "siamese": SiameseIDM,
+    "diff": DiffIDM,
+    "keypoints": KeypointIDM,
+    "kp-std": functools.partial(KeypointIDM, standardise=True),
+}
+BC_DESIGNS: dict[str, Any] = {
+    "nature-cnn": CnnPolicyNet,
+    "diff": DiffPolicyNet,
+    "keypoints": KeypointPolicyNet,
+    "kp-std": functools.partial(KeypointPolicyNet, standardise=True),
+}
 
 
 def probe_bc(args: argparse.Namespace, setting: dict[str, Any], lr: float, design: str, seed: int):
@@ -405,12 +506,16 @@ def write_table(records: list[dict[str, Any]], path: Path) -> None:
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(prog="python -m benchmarks.pixel_probe", description=__doc__)
     p.add_argument("--probes", default="idm,bc", help="comma-separated: idm, bc")
-    p.add_argument("--designs", default="siamese,early", help="idm designs: siamese, early, diff")
+    p.add_argument(
+        "--designs",
+        default="siamese,early",
+        help="idm designs: siamese, early, diff, keypoints, kp-std",
+    )
     p.add_argument(
         "--bc-designs",
         default="nature-cnn",
         help="bc policies: nature-cnn (on the frames), diff (frames and their differences), "
-        "state (an MLP on the hidden state)",
+        "keypoints / kp-std (a spatial soft-argmax per frame), state (an MLP on the hidden state)",
     )
     p.add_argument("--lrs", default="5e-3,3e-4", help="comma-separated Adam learning rates")
     p.add_argument(

@@ -843,26 +843,55 @@ def test_pixel_probe_records_idm_and_bc_probes_and_resumes(tmp_path) -> None:
 
     out = tmp_path / "probe.jsonl"
     argv = ["--lrs", "1e-3", "--steps", "20", "--random", "300", "--trajectories", "1"]
-    argv += ["--episodes", "1", "--designs", "siamese,early,diff"]
-    argv += ["--bc-designs", "nature-cnn,diff,state", "--out", str(out)]
+    argv += ["--episodes", "1", "--designs", "siamese,early,diff,kp-std"]
+    argv += ["--bc-designs", "nature-cnn,diff,kp-std,state", "--out", str(out)]
     pixel_probe.main(argv)
     records = [json.loads(line) for line in out.read_text().splitlines()]
     assert [(r["probe"], r["design"]) for r in records] == [
         ("idm", "siamese"),
         ("idm", "early"),
         ("idm", "diff"),
+        ("idm", "kp-std"),
         ("bc", "nature-cnn"),
         ("bc", "diff"),
+        ("bc", "kp-std"),
         ("bc", "state"),
     ]
     for r in records:
         assert 0.0 <= r["test_acc"] <= 1.0 and r["versions"]["torch"]
     assert records[0]["n_train"] == 300 and records[0]["n_test"] == 60
-    assert records[3]["n_train"] == 250 and records[3]["return_mean"] > 0
+    assert records[4]["n_train"] == 250 and records[4]["return_mean"] > 0
     table = out.with_suffix(".md").read_text()
-    assert table.count("| idm |") == 3 and table.count("| bc |") == 3
+    assert table.count("| idm |") == 4 and table.count("| bc |") == 4
     pixel_probe.main(argv)  # every probe is recorded: nothing runs again
-    assert len(out.read_text().splitlines()) == 6
+    assert len(out.read_text().splitlines()) == 8
+
+
+def test_pixel_probe_keypoints_are_the_soft_argmax_of_each_map() -> None:
+    import torch as th
+
+    from benchmarks import pixel_probe
+
+    maps = th.zeros(2, 3, 5, 9)
+    maps[0, 0, 0, 0] = maps[0, 1, 4, 8] = maps[0, 2, 2, 4] = 50.0  # one sharp peak per map
+    maps[1, :, 1, 6] = 50.0
+    points = pixel_probe.spatial_soft_argmax(maps)
+    assert points.shape == (2, 3, 2)
+    expected = [[[-1.0, -1.0], [1.0, 1.0], [0.0, 0.0]], [[0.5, -0.5]] * 3]  # (x, y)
+    np.testing.assert_allclose(points.numpy(), expected, atol=1e-6)
+    # a flat map's expectation is the centre; the encoder keeps frames apart (4 x 8 x 2)
+    flat = pixel_probe.spatial_soft_argmax(th.zeros(1, 1, 4, 4))
+    np.testing.assert_allclose(flat.numpy(), 0.0, atol=1e-6)
+    th.manual_seed(0)
+    frames = th.full((2, 4, 64, 64), 255, dtype=th.uint8)  # white, as CartPole's render
+    frames[0, :, 30:36, 8:14] = frames[1, :, 30:36, 50:56] = 0  # a dark square, left / right
+    for standardise in (False, True):
+        encoder = pixel_probe.SpatialSoftmaxEncoder(4, standardise=standardise)
+        out = encoder(frames)
+        assert out.shape == (2, encoder.features_dim) == (2, 4 * pixel_probe.KEYPOINTS * 2)
+        assert float(out.abs().max()) <= 1.0
+    # standardised, a fresh encoder's keypoints follow the square (raw, they barely move)
+    assert float((out[1] - out[0]).abs().max()) > 0.1
 
 
 class _Forward:
