@@ -496,9 +496,10 @@ def write_table(records: list[dict[str, Any]], path: Path) -> None:
     path.write_text(
         "# PixelCartPole-v1: what the frames allow (`python -m benchmarks.pixel_probe`)\n\n"
         "`idm`: inverse model on random transitions, held-out accuracy on random transitions "
-        "of other seeds (chance 0.5). `bc`: a NatureCNN policy cloning the scripted teacher's "
-        "true actions; return on held-out episodes (teacher 500, random ~19; the env's reward "
-        "is summed over the repeated steps). Versions and CPU per record in "
+        "of other seeds (chance 0.5). `bc`: a policy (the design column: `nature-cnn`, `diff`, "
+        "`keypoints` / `kp-std`, or `state`, an MLP on the hidden state) cloning the scripted "
+        "teacher's true actions; return on held-out episodes (teacher 500, random ~19; the "
+        "env's reward is summed over the repeated steps). Versions and CPU per record in "
         "`pixel_probe.jsonl`.\n\n" + "\n".join(rows) + "\n"
     )
 
