@@ -261,7 +261,6 @@ class SpatialSoftmaxEncoder(nn.Module):
 
     def __init__(self, n_frames: int, keypoints: int = KEYPOINTS, *, standardise: bool = False):
         super().__init__()
-        self.n_frames = n_frames
         self.standardise = standardise
         self.convs = nn.Sequential(
             nn.Conv2d(1, 8, 5, stride=2, padding=2),
