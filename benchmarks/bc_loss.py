@@ -32,6 +32,7 @@ from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
 from benchmarks.probes import write_summary
 from sail_sb3.common.compat import versions
+from sail_sb3.common.policies import ACTIVATIONS
 
 ENVS = ("Pendulum-v1", "MountainCarContinuous-v0")
 LOSSES = ("nll", "mse")
@@ -67,9 +68,11 @@ def clone_on_true_actions(
     net_arch: tuple[int, ...] = (32, 32),
     obs_norm: str = "teacher",
     ortho_init: bool = False,
+    activation: str = "ReLU",
 ) -> dict:
-    """P of pi (hidden widths ``net_arch``) cloned on the true actions of the teacher of kind
-    ``teacher_kind`` with ``loss``."""
+    """P of pi (hidden widths ``net_arch``, hidden activation ``activation``, a name of
+    :data:`~sail_sb3.common.policies.ACTIVATIONS`) cloned on the true actions of the teacher of
+    kind ``teacher_kind`` with ``loss``."""
     import gymnasium as gym
     import torch as th
 
@@ -86,7 +89,11 @@ def clone_on_true_actions(
     obs = th.as_tensor(np.concatenate([t.obs[:-1] for t in trajs]), dtype=th.float32)
     env = gym.make(resolve_env_id(env_id))
     pi = LfOPolicy(
-        env.observation_space, env.action_space, net_arch=net_arch, ortho_init=ortho_init
+        env.observation_space,
+        env.action_space,
+        net_arch=net_arch,
+        activation_fn=ACTIVATIONS[activation],
+        ortho_init=ortho_init,
     )
     if obs_norm == "teacher":
         pi.obs_norm.fit(obs)
@@ -114,7 +121,7 @@ def clone_on_true_actions(
     res = evaluate_performance(pi, env_id, teacher=teacher, n_episodes=episodes)
     return {
         "key": _labelled_key(
-            loss, env_id, n_demos, seed, teacher_kind, net_arch, obs_norm, ortho_init
+            loss, env_id, n_demos, seed, teacher_kind, net_arch, obs_norm, ortho_init, activation
         ),
         "part": "labelled",
         "variant": loss,
@@ -123,6 +130,7 @@ def clone_on_true_actions(
         "net_arch": list(net_arch),
         "obs_norm": obs_norm,
         "ortho_init": ortho_init,
+        "activation": activation,
         "seed": seed,
         "n_demos": n_demos,
         "eval_episodes": episodes,
@@ -144,6 +152,7 @@ def _labelled_key(
     net_arch: tuple[int, ...],
     obs_norm: str = "teacher",
     ortho_init: bool = False,
+    activation: str = "ReLU",
 ) -> str:
     key = f"labelled|{loss}|{env}|{n}|{seed}"
     if teacher != "scripted" or tuple(net_arch) != (32, 32):
@@ -152,14 +161,16 @@ def _labelled_key(
         key += f"|{obs_norm}"
     if ortho_init:
         key += "|ortho"
+    if activation != "ReLU":
+        key += f"|{activation}"
     return key
 
 
 def _table(records: list[dict]) -> list[str]:
     rows = [
-        "| part | bc_loss | env | teacher | pi widths | pi standardised on | pi init "
-        "| trajectories | episodes | SAIL env steps | runs | P mean | P std | P min |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| part | bc_loss | env | teacher | pi widths | pi activation | pi standardised on "
+        "| pi init | trajectories | episodes | SAIL env steps | runs | P mean | P std | P min |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     groups: dict[tuple[str, ...], list[float]] = {}
     for r in records:
@@ -177,6 +188,7 @@ def _table(records: list[dict]) -> list[str]:
             r["env"],
             r.get("teacher", "scripted"),
             "x".join(map(str, arch)),
+            r.get("activation", "ReLU"),
             norm,
             "orthogonal" if ortho else "torch default",
             str(r["n_demos"]),
@@ -221,6 +233,13 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="initialise pi as SB3 does (LfOPolicy(ortho_init=True)), in the labelled part",
     )
+    parser.add_argument(
+        "--activation",
+        default="ReLU",
+        choices=sorted(ACTIVATIONS),
+        help="pi's hidden activation in the labelled part (LfOPolicy's default: ReLU; SB3's "
+        "ActorCriticPolicy and so imitation's BC: Tanh)",
+    )
     parser.add_argument("--out", type=Path, default=RESULTS_DIR / "bc_loss.jsonl")
     args = parser.parse_args(argv)
     envs = [e for e in args.envs.split(",") if e]
@@ -231,7 +250,15 @@ def main(argv: list[str] | None = None) -> None:
         for loss in LOSSES:
             for seed in range(args.seeds):
                 key = _labelled_key(
-                    loss, env, args.demos, seed, args.teacher, arch, args.obs_norm, args.ortho_init
+                    loss,
+                    env,
+                    args.demos,
+                    seed,
+                    args.teacher,
+                    arch,
+                    args.obs_norm,
+                    args.ortho_init,
+                    args.activation,
                 )
                 if key in done:
                     if done[key]["eval_episodes"] != args.episodes:
@@ -251,6 +278,7 @@ def main(argv: list[str] | None = None) -> None:
                     net_arch=arch,
                     obs_norm=args.obs_norm,
                     ortho_init=args.ortho_init,
+                    activation=args.activation,
                 )
                 with args.out.open("a") as f:
                     f.write(json.dumps(record) + "\n")
