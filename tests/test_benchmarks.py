@@ -814,10 +814,52 @@ def test_bc_loss_records_its_evaluation_and_refuses_to_resume_with_another(tmp_p
     assert [r["variant"] for r in records] == list(bc_loss.LOSSES)
     assert all(r["eval_episodes"] == 2 and r["n_demos"] == 4 for r in records)
     summary = out.with_suffix(".md").read_text()
-    row = "| labelled | mse | MountainCarContinuous-v0 | scripted | 32x32 | teacher "
+    row = "| labelled | mse | MountainCarContinuous-v0 | scripted | 32x32 | ReLU | teacher "
     assert row + "| torch default | 4 | 2 | - | 1 |" in summary
     with pytest.raises(SystemExit, match="evaluated on 2 episodes, not --episodes 3"):
         bc_loss.main([*argv, "--episodes", "3", "--out", str(out)])
+    # another activation is another record, with its own key and row
+    bc_loss.main([*argv, "--episodes", "2", "--activation", "Tanh", "--out", str(out)])
+    tanh = [json.loads(line) for line in out.read_text().splitlines()][2:]
+    assert [r["activation"] for r in tanh] == ["Tanh", "Tanh"]
+    assert all(r["key"].endswith("|Tanh") for r in tanh)
+    assert (
+        "| 32x32 | Tanh | teacher | torch default | 4 | 2 | - | 1 |"
+        in out.with_suffix(".md").read_text()
+    )
+
+
+def test_activation_probe_runs_the_profile_cell_with_the_named_activation(tmp_path) -> None:
+    import torch.nn as nn
+
+    from benchmarks import activation_probe
+    from benchmarks.harness import Cell, _make_algo, prepare
+    from sail_sb3.demos import load_demonstrations
+
+    cell = Cell(
+        algo="sail",
+        env="MountainCarContinuous-v0",
+        seed=0,
+        n_demos=1,
+        timesteps=600,
+        teacher="scripted",
+        kwargs=(("n_random_steps", 200), ("n_steps", 200), ("policy_kwargs", {"net_arch": [8, 8]})),
+        eval_episodes=1,
+    )
+    tanh = activation_probe.with_activation(cell, "Tanh")
+    assert tanh.variant == "act-Tanh" and tanh.key.startswith("sail|act-Tanh|")
+    assert dict(tanh.kwargs)["policy_kwargs"] == {"net_arch": [8, 8], "activation_fn": "Tanh"}
+    assert dict(tanh.kwargs)["n_steps"] == 200
+    with pytest.raises(ValueError, match="activation must be one of"):
+        activation_probe.with_activation(cell, "tanh")
+    prepared = prepare(cell.env, 1, "scripted", 1, tmp_path)
+    demos = load_demonstrations(prepared["demos"])
+    model = _make_algo(activation_probe._constructor_cell(tanh), demos, prepared)
+    assert model.policy.activation_fn is nn.Tanh
+    assert any(isinstance(m, nn.Tanh) for m in model.policy.modules())
+    record = activation_probe._run(tanh, str(tmp_path))
+    assert record["kwargs"] == dict(tanh.kwargs)  # the name, so the record is JSON
+    assert json.loads(json.dumps(record))["variant"] == "act-Tanh"
 
 
 def test_pixel_probe_crops_the_render_and_keeps_the_state_teacher() -> None:
