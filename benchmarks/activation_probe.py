@@ -10,6 +10,8 @@ runs them through the harness's ``run_cell`` in a pool of its own processes::
     python -m benchmarks.activation_probe --profile continuous --envs LunarLanderContinuous \\
         --algos sail --demos 4 --seeds 5 --activation Tanh --workers 2
 
+``--first-seed K`` runs seeds K..n-1 only (more seeds for a comparison already made).
+
 Records have ``benchmarks.run``'s form (variant ``act-<name>``, the activation written by its
 name in ``kwargs``), so ``benchmarks.compare_quality`` and ``benchmarks.report`` read them
 beside the grid's; they go to ``results/activation_probe.jsonl`` (resumable by key).
@@ -72,6 +74,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--envs", required=True, help="comma-separated env names")
     parser.add_argument("--algos", default="sail", help=f"comma-separated, from {ALGOS}")
     parser.add_argument("--seeds", type=int, default=5, help="seeds 0..n-1")
+    parser.add_argument(
+        "--first-seed", type=int, default=0, help="run seeds first..n-1 of those only"
+    )
     parser.add_argument("--demos", default=None, help="teacher trajectories (comma-separated)")
     parser.add_argument("--teacher", default="auto", help="as benchmarks.run --teacher")
     parser.add_argument("--activation", default="Tanh", choices=sorted(ACTIVATIONS))
@@ -90,7 +95,8 @@ def main(argv: list[str] | None = None) -> None:
         teacher=args.teacher,
     )
     done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
-    todo = [c for c in (with_activation(c, args.activation) for c in cells) if c.key not in done]
+    cells = [with_activation(c, args.activation) for c in cells if c.seed >= args.first_seed]
+    todo = [c for c in cells if c.key not in done]
     print(f"{len(todo)} cell(s) to run -> {args.out}", flush=True)
     code = code_version()
     cache = str(args.out.parent / "data")
