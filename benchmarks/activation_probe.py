@@ -65,7 +65,7 @@ def _run(cell: Cell, cache: str) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    from benchmarks.run import PROFILES, build_cells
+    from benchmarks.run import PROFILES, _bco_kwargs, build_cells
 
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -94,18 +94,27 @@ def main(argv: list[str] | None = None) -> None:
         demos=[int(n) for n in args.demos.split(",")] if args.demos else None,
         teacher=args.teacher,
     )
-    done = {r["key"] for r in load_records(args.out)} if args.out.exists() else set()
-    cells = [with_activation(c, args.activation) for c in cells if c.seed >= args.first_seed]
+    # as benchmarks.run: BCO's random phase is its whole budget
+    cells = [
+        with_activation(_bco_kwargs(c), args.activation) for c in cells if c.seed >= args.first_seed
+    ]
+    _run_all(cells, args.out, args.workers)
+
+
+def _run_all(cells: list[Cell], out: Path, workers: int) -> None:
+    """Run the cells whose key ``out`` does not hold yet, ``workers`` at a time; this process
+    alone appends their records to ``out``."""
+    done = {r["key"] for r in load_records(out)} if out.exists() else set()
     todo = [c for c in cells if c.key not in done]
-    print(f"{len(todo)} cell(s) to run -> {args.out}", flush=True)
+    print(f"{len(todo)} cell(s) to run -> {out}", flush=True)
     code = code_version()
-    cache = str(args.out.parent / "data")
-    with concurrent.futures.ProcessPoolExecutor(max_workers=args.workers) as pool:
+    cache = str(out.parent / "data")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
         futures = {pool.submit(_run, c, cache): c for c in todo}
         for future in concurrent.futures.as_completed(futures):
             record = {**future.result(), "code": code, "executor": "activation_probe"}
             record["time"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
-            append_record(args.out, record)
+            append_record(out, record)
             print(f"{record['key']}: P={record['p']:.3f} {record['train_wall_s']} s", flush=True)
 
 

@@ -862,6 +862,47 @@ def test_activation_probe_runs_the_profile_cell_with_the_named_activation(tmp_pa
     assert json.loads(json.dumps(record))["variant"] == "act-Tanh"
 
 
+def test_activation_probe_builds_the_grids_cells(tmp_path, monkeypatch) -> None:
+    from benchmarks import activation_probe
+
+    seen: list[Cell] = []
+    grid = [
+        run._bco_kwargs(c)
+        for c in run.build_cells(
+            run.PROFILES["continuous"],
+            algos=["sail", "bco"],
+            envs=["Pendulum-v1"],
+            seeds=3,
+            demos=[4],
+            teacher="auto",
+        )
+    ]
+    # the probe's cells are the grid's, the activation aside (BCO's random phase included)
+    monkeypatch.setattr(
+        activation_probe, "_run_all", lambda cells, out, workers: seen.extend(cells)
+    )
+    activation_probe.main(
+        [
+            "--envs",
+            "Pendulum-v1",
+            "--algos",
+            "sail,bco",
+            "--seeds",
+            "3",
+            "--first-seed",
+            "1",
+            "--demos",
+            "4",
+            "--out",
+            str(tmp_path / "a.jsonl"),
+        ]
+    )
+    expected = [activation_probe.with_activation(c, "Tanh") for c in grid if c.seed >= 1]
+    assert seen == expected
+    bco = [c for c in seen if c.algo == "bco"]
+    assert bco and all(dict(c.kwargs)["n_random_steps"] == c.timesteps for c in bco)
+
+
 def test_pixel_probe_crops_the_render_and_keeps_the_state_teacher() -> None:
     from benchmarks import pixel_probe
 
