@@ -56,9 +56,8 @@ def _constructor_cell(cell: Cell) -> Cell:
     return dataclasses.replace(cell, kwargs=tuple(sorted(kwargs.items())))
 
 
-def _run(cell: Cell, cache: str) -> dict[str, Any]:
+def _run(cell: Cell, prepared: dict[str, Any]) -> dict[str, Any]:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    prepared = prepare(cell.env, cell.n_demos, cell.teacher, cell.eval_episodes, Path(cache))
     record = run_cell(_constructor_cell(cell), prepared)
     record["kwargs"] = dict(cell.kwargs)  # plain: the activation by name
     return record
@@ -108,9 +107,17 @@ def _run_all(cells: list[Cell], out: Path, workers: int) -> None:
     todo = [c for c in cells if c.key not in done]
     print(f"{len(todo)} cell(s) to run -> {out}", flush=True)
     code = code_version()
-    cache = str(out.parent / "data")
+    # teacher data and references once per (env, demos, teacher, episodes), here, before any
+    # worker reads them (as the harness's executors do)
+    prepared = {
+        k: prepare(*k, out.parent / "data")
+        for k in {(c.env, c.n_demos, c.teacher, c.eval_episodes) for c in todo}
+    }
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_run, c, cache): c for c in todo}
+        futures = {
+            pool.submit(_run, c, prepared[(c.env, c.n_demos, c.teacher, c.eval_episodes)]): c
+            for c in todo
+        }
         for future in concurrent.futures.as_completed(futures):
             record = {**future.result(), "code": code, "executor": "activation_probe"}
             record["time"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")

@@ -857,7 +857,7 @@ def test_activation_probe_runs_the_profile_cell_with_the_named_activation(tmp_pa
     model = _make_algo(activation_probe._constructor_cell(tanh), demos, prepared)
     assert model.policy.activation_fn is nn.Tanh
     assert any(isinstance(m, nn.Tanh) for m in model.policy.modules())
-    record = activation_probe._run(tanh, str(tmp_path))
+    record = activation_probe._run(tanh, prepared)
     assert record["kwargs"] == dict(tanh.kwargs)  # the name, so the record is JSON
     assert json.loads(json.dumps(record))["variant"] == "act-Tanh"
 
