@@ -138,8 +138,13 @@ def _same_code(commit: str, other: str, repo: str, algo: str | None = None) -> b
 
 #: The modules that run the cells of ``benchmarks.run`` and ``benchmarks.ablation``; with what
 #: they import from ``benchmarks`` (:func:`benchmark_imports`), the benchmark code of a record.
+#: ``benchmarks/run.py`` is not one of them: it only builds cells (its profiles) and hands them
+#: to the harness, which records every field of the cell it ran, so what ``run.py`` decides
+#: about a cell is in its record, and a record stands for a cell when its recorded cell is that
+#: cell (``benchmarks.run.superseded``; the driver re-runs a cell whose record differs). A
+#: change to a profile then makes only the cells it changes run again, not the whole grid.
+#: (Were the modules below to import ``run.py``, it would be code of every record again.)
 CELL_MODULES = (
-    "benchmarks/run.py",
     "benchmarks/ablation/__init__.py",
     "benchmarks/ablation/__main__.py",
     "benchmarks/harness.py",
@@ -373,13 +378,20 @@ def retire_stale(out: Path) -> int:
     """Move the records of ``out`` without a code commit to :func:`stale_path`, so that their
     cells run again; returns how many. ``out`` is rewritten whole (temporary file, then
     rename); call it before any cell runs."""
+    return retire(out, lambda r: not reusable(r))
+
+
+def retire(out: Path, stale: Callable[[Mapping[str, Any]], bool]) -> int:
+    """Move the records of ``out`` for which ``stale(record)`` holds to :func:`stale_path`
+    (appended), so that their cells run again; returns how many. ``out`` is rewritten whole
+    (temporary file, then rename); call it before any cell runs."""
     records = load_records(out)
-    stale = [r for r in records if not reusable(r)]
-    if not stale:
+    moved = [r for r in records if stale(r)]
+    if not moved:
         return 0
     with stale_path(out).open("a") as f:
-        f.writelines(json.dumps(r) + "\n" for r in stale)
+        f.writelines(json.dumps(r) + "\n" for r in moved)
     tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text("".join(json.dumps(r) + "\n" for r in records if reusable(r)))
+    tmp.write_text("".join(json.dumps(r) + "\n" for r in records if not stale(r)))
     os.replace(tmp, out)
-    return len(stale)
+    return len(moved)

@@ -14,9 +14,10 @@ Writes a Markdown report with
 
 Every number in the report is computed from the JSONL records, except those of
 :data:`PAPER`, which are copied from the paper. Cells whose records were retired to
-``<results>.stale.jsonl`` (made before records carried their commit; ``benchmarks.run``
-re-runs them) and not yet re-run are reported from the stale records, marked †, so a table
-never loses a cell while a grid is being regenerated.
+``<results>.stale.jsonl`` (made before records carried their commit, or with settings a
+profile has changed since; ``benchmarks.run`` re-runs them) and not yet re-run are reported
+from the stale records, marked †, so a table never loses a cell while a grid is being
+regenerated.
 """
 
 from __future__ import annotations
@@ -146,13 +147,38 @@ def _same_code(a: str | None, b: str | None, algo: str | None) -> bool:
 def made_by(record: dict[str, Any], commit: str | None) -> bool:
     """Whether ``record`` was made by the code of ``commit`` (the same commit, or one whose
     code files are the same for the record's algorithm: a later commit that only added
-    results or docs, or changed another algorithm's own sub-package), without uncommitted
-    changes."""
+    results or docs, changed a profile or another algorithm's own sub-package), without
+    uncommitted changes, and with the settings the profiles give its key now (not
+    :func:`benchmarks.run.superseded`: a profile changed since the run)."""
     code = record.get("code") or {}
     algo = record.get("algo")
-    return code.get("dirty") is False and _same_code(
-        code.get("commit"), commit, algo if isinstance(algo, str) else None
+    return (
+        code.get("dirty") is False
+        and _same_code(code.get("commit"), commit, algo if isinstance(algo, str) else None)
+        and not _superseded(record)
     )
+
+
+def _superseded(record: dict[str, Any]) -> bool:
+    from benchmarks.run import cell_json
+
+    try:
+        settings = cell_json(record)
+    except (KeyError, TypeError, ValueError):  # not a grid's record
+        return False
+    return _superseded_settings(str(record.get("key")), settings)
+
+
+@functools.lru_cache(maxsize=4096)
+def _superseded_settings(key: str, settings: str) -> bool:
+    import json
+
+    from benchmarks.run import superseded
+
+    try:
+        return superseded({**json.loads(settings), "key": key})
+    except (KeyError, TypeError, ValueError):  # not a grid's record
+        return False
 
 
 def _mark(rs: list[dict[str, Any]], commit: str | None) -> str:
@@ -176,7 +202,8 @@ def provenance(records: list[dict[str, Any]], commit: str | None) -> list[str]:
     lines = [
         f"Reported at commit `{commit[:10] if commit else 'unknown'}`: {stale} of "
         f"{len(records)} runs were made by other code (marked † in Tables I and II: their "
-        "numbers may not reproduce on this commit; re-run them to regenerate).",
+        "numbers may not reproduce on this commit, or a profile now gives their cells other "
+        "settings; re-run them to regenerate).",
         "",
         "| code | runs |",
         "|---|---|",
@@ -583,7 +610,8 @@ def report_records(results: Path) -> list[dict[str, Any]]:
     """The records of ``results``, and those of its stale file whose cells it lacks."""
     records = load_records(results)
     keys = {r["key"] for r in records}
-    return records + [r for r in load_records(stale_path(results)) if r["key"] not in keys]
+    stale = {r["key"]: r for r in load_records(stale_path(results))}  # the last one of a key
+    return records + [r for key, r in stale.items() if key not in keys]
 
 
 def render(results: Path, out: Path) -> str:

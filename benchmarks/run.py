@@ -23,7 +23,11 @@ Every cell is one JSONL record (see ``benchmarks.harness.run_cell``) naming the 
 code that made it; finished cells are skipped on re-run, so an interrupted grid resumes.
 Records without a commit (made before records carried one) do not reproduce on current code:
 they are moved to ``<out>.stale.jsonl`` and their cells run again (``--keep-stale`` keeps
-them). Render the tables and plots with ``python -m benchmarks.report``.
+them). A record whose settings (constructor arguments, evaluation episodes, curve) are not
+those of this grid's cell of the same key, because a profile changed since it was made, is
+moved there too and its cell runs again (:func:`retire_superseded`); the report marks such
+records † until then. So a profile's change re-runs only the cells it changes. Render the
+tables and plots with ``python -m benchmarks.report``.
 
 Profiles:
 
@@ -59,12 +63,13 @@ import argparse
 import dataclasses
 import json
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import RESULTS_DIR, Cell, load_records, run_cells
-from benchmarks.records import retire_stale, reusable, stale_path
+from benchmarks.records import retire, retire_stale, reusable, stale_path
 from sail_sb3.common.compat import canonical_env_name, imitation_available
 from sail_sb3.teachers import auto_teacher_kind
 
@@ -287,6 +292,17 @@ CONTINUOUS_SAIL_INVERTED_PENDULUM: dict[str, Any] = {
     "policy_selection": "energy_time",
 }
 
+#: SAIL on Pendulum: pi standardised on the teacher's states alone and the iterate whose
+#: rollouts are nearest the teacher's (state, time step) pairs (``policy_selection``): P 0.952
+#: ± 0.017 over 10 seeds at 4 trajectories, where the common settings got 0.757 over 5
+#: (variant ``obs-teacher-select-time``, benchmarks/results/grid-continuous-pendulum.jsonl and
+#: continuous_pendulum_selection_comparison.md; the profile's since the batched change).
+CONTINUOUS_SAIL_PENDULUM: dict[str, Any] = {
+    **CONTINUOUS_LFO,
+    "policy_obs_norm": "teacher",
+    "policy_selection": "energy_time",
+}
+
 PROFILES["continuous"] = Profile(
     envs=CONTINUOUS_ENVS,
     algos=ALGOS,
@@ -304,11 +320,19 @@ PROFILES["continuous"] = Profile(
         "sail": dict(CONTINUOUS_LFO),
         "iupe": dict(CONTINUOUS_LFO),
         "bco": dict(CONTINUOUS_LFO),
-        "bc": {"n_batches": 3000, "net_arch": [64, 64]},  # the same width as pi's
+        # the same width as pi's; 20,000 batches, not the paper profile's 3,000, where BC
+        # had not converged at 25 trajectories (P 0.03-0.16 on InvertedPendulum and Pendulum
+        # against 0.99-1.00: benchmarks/results/continuous_bc_budget_comparison.md)
+        "bc": {"n_batches": 20_000, "net_arch": [64, 64]},
         "gaifo": ZOO_PPO_PENDULUM,
         "gail": ZOO_PPO_PENDULUM,
     },
-    env_kwargs={"sail": {"InvertedPendulum": CONTINUOUS_SAIL_INVERTED_PENDULUM}},
+    env_kwargs={
+        "sail": {
+            "Pendulum-v1": CONTINUOUS_SAIL_PENDULUM,
+            "InvertedPendulum": CONTINUOUS_SAIL_INVERTED_PENDULUM,
+        }
+    },
     eval_episodes=100,
     curve_freq=10_000,
     curve_episodes=10,
@@ -530,6 +554,67 @@ def _bco_kwargs(cell: Cell) -> Cell:
     return dataclasses.replace(cell, kwargs=tuple(sorted(kwargs.items())))
 
 
+def cell_json(fields: Mapping[str, Any]) -> str:
+    """A cell's settings (every :class:`Cell` field: a record holds them all) as canonical
+    JSON, from a :class:`Cell`'s fields or a record; the env by its canonical name."""
+    names = [f.name for f in dataclasses.fields(Cell)]
+    out = {name: fields.get(name) for name in names}
+    out["env"] = canonical_env_name(str(out["env"]))
+    out["kwargs"] = dict(out["kwargs"] or {})
+    return json.dumps(out, sort_keys=True)
+
+
+def _fields(cell: Cell) -> dict[str, Any]:
+    return {f.name: getattr(cell, f.name) for f in dataclasses.fields(Cell)}
+
+
+def made_with(cell: Cell, record: Mapping[str, Any]) -> bool:
+    """Whether ``record`` is a run of ``cell``: the same key and every setting the same."""
+    return record.get("key") == cell.key and cell_json(record) == cell_json(_fields(cell))
+
+
+def profile_cells(record: Mapping[str, Any]) -> list[Cell]:
+    """The cells of ``record``'s key that the profiles build now, one per profile that builds
+    it (what ``--profile P --algos A --envs E --demos N --seeds S+1 --teacher T`` runs for it);
+    none for a variant's key, an ``--lfo-steps`` budget or an env a profile does not have."""
+    name = canonical_env_name(str(record.get("env")))
+    found = []
+    for profile in PROFILES.values():
+        if name not in profile.lfo_budget or record.get("algo") not in ALGOS:
+            continue
+        cells = build_cells(
+            profile,
+            algos=[str(record["algo"])],
+            envs=[name],
+            seeds=int(record["seed"]) + 1,
+            demos=[int(record["n_demos"])],
+            teacher=str(record["teacher"]),
+        )
+        found += [c for c in map(_bco_kwargs, cells) if c.key == record.get("key")]
+    return found
+
+
+def superseded(record: Mapping[str, Any]) -> bool:
+    """Whether a profile now builds ``record``'s key with other settings (constructor
+    arguments, evaluation episodes, curve) and none with the record's: the profile changed
+    since the run, which then no longer stands for the profile's cell."""
+    cells = profile_cells(record)
+    return bool(cells) and not any(made_with(c, record) for c in cells)
+
+
+def retire_superseded(out: Path, cells: list[Cell]) -> int:
+    """Move the records of ``out`` whose key is one of ``cells`` but whose settings are not
+    that cell's to ``<out>.stale.jsonl`` (their cells then run again with the grid's
+    settings); returns how many."""
+    by_key = {c.key: c for c in cells}
+
+    def stale(record: Mapping[str, Any]) -> bool:
+        cell = by_key.get(str(record.get("key")))
+        return cell is not None and not made_with(cell, record)
+
+    return retire(out, stale)
+
+
 def _tuned(cells: list[Cell], path: Path, parser: argparse.ArgumentParser) -> list[Cell]:
     """The cells of the yaml's algorithm (its file name: ``sail.yml``) with its kwargs for
     their env on top, labelled ``tuned``; the profile's budget stays (``n_timesteps`` of the
@@ -675,7 +760,13 @@ def main(argv: list[str] | None = None) -> int:
         "grid.jsonl" if args.profile == "paper" else f"grid-{args.profile}.jsonl"
     )
     if args.dry_run:
-        done = {r["key"] for r in load_records(out) if args.keep_stale or reusable(r)}
+        by_key = {c.key: c for c in cells}
+        done = {
+            r["key"]
+            for r in load_records(out)
+            if (args.keep_stale or reusable(r))
+            and (r["key"] not in by_key or made_with(by_key[r["key"]], r))
+        }
         for c in cells:
             print(c.key, json.dumps(dict(c.kwargs)), *(["(recorded)"] if c.key in done else []))
         todo = sum(c.key not in done for c in cells)
@@ -685,6 +776,12 @@ def main(argv: list[str] | None = None) -> int:
         moved = retire_stale(out)
         if moved:
             print(f"{moved} record(s) without a code commit moved to {stale_path(out)}; re-running")
+    moved = retire_superseded(out, cells)
+    if moved:
+        print(
+            f"{moved} record(s) made with other settings than this grid's cells of the same "
+            f"key moved to {stale_path(out)}; re-running them"
+        )
     run_cells(cells, out, executor=executor_from_args(args))
     print(f"{len(load_records(out))} records in {out}")
     return 0

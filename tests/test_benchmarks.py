@@ -123,6 +123,42 @@ def test_report_fills_cells_not_yet_rerun_from_the_stale_file(smoke, tmp_path) -
     assert kept == [next(r for r in records if r["key"] == old["key"])]
 
 
+def test_a_profile_change_reruns_only_the_cells_it_changes(
+    smoke, tmp_path, monkeypatch, capsys
+) -> None:
+    out = tmp_path / "grid.jsonl"
+    out.write_text(smoke.read_text())
+    records = load_records(out)
+    assert records and not any(run.superseded(r) for r in records)
+    assert all(report.made_by(r, r["code"]["commit"]) for r in records)
+    # the profile gives BCO another constructor argument: only BCO's record is superseded
+    bco = next(r for r in records if r["algo"] == "bco")
+    smoke_profile = run.PROFILES["smoke"]
+    kwargs = {
+        **smoke_profile.kwargs,
+        "bco": {**smoke_profile.kwargs["bco"], "policy_gradient_steps": 21},
+    }
+    monkeypatch.setitem(run.PROFILES, "smoke", dataclasses.replace(smoke_profile, kwargs=kwargs))
+    report._superseded_settings.cache_clear()
+    assert [r["key"] for r in records if run.superseded(r)] == [bco["key"]]
+    assert not report.made_by(bco, bco["code"]["commit"])  # marked † until it runs again
+    # a variant's key is no profile's cell: nothing supersedes it
+    assert not run.profile_cells({**bco, "key": bco["key"].replace("|default|", "|other|")})
+    argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", ALGOS, "--workers", "1"]
+    capsys.readouterr()
+    assert run.main([*argv, "--out", str(out), "--dry-run"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1].endswith("(1 to run)")
+    assert run.main([*argv, "--out", str(out)]) == 0
+    assert [r["key"] for r in load_records(stale_path(out))] == [bco["key"]]
+    after = {r["key"]: r for r in load_records(out)}
+    assert after[bco["key"]]["kwargs"]["policy_gradient_steps"] == 21
+    assert after[bco["key"]]["code"]["commit"] == bco["code"]["commit"]
+    for r in records:  # every other record kept as it was, not run again
+        assert r["key"] == bco["key"] or after[r["key"]] == r
+    assert not any(run.superseded(r) for r in after.values())
+    report._superseded_settings.cache_clear()
+
+
 def _tiny_bco_cell() -> Cell:
     return Cell(
         algo="bco",

@@ -515,6 +515,30 @@ def test_a_benchmark_module_no_grid_imports_is_not_other_code(tmp_path) -> None:
     assert benchmark_imports(["benchmarks/run.py"], files.get) == set(files)
 
 
+def test_the_grid_builder_is_not_the_code_of_a_record(tmp_path) -> None:
+    from benchmarks.records import same_code
+
+    commit = _repo_committer(tmp_path)
+    base = commit(
+        {
+            "benchmarks/__init__.py": "",
+            "benchmarks/harness.py": "def run_cell(cell):\n    return cell\n",
+            "benchmarks/run.py": "from benchmarks.harness import run_cell\nBC = {'n': 3000}\n",
+        }
+    )
+    # a profile's change: the cells it builds are in their records (benchmarks.run.superseded)
+    profile = commit(
+        {"benchmarks/run.py": "from benchmarks.harness import run_cell\nBC = {'n': 20000}\n"}
+    )
+    assert same_code(base, profile, repo=tmp_path)
+    assert not same_code(profile, commit({"benchmarks/harness.py": "X = 1\n"}), repo=tmp_path)
+    # were the code that runs cells to import it, the builder would be the code of every cell
+    imports = commit(
+        {"benchmarks/harness.py": "def run_cell(cell):\n    from benchmarks import run\n"}
+    )
+    assert not same_code(imports, commit({"benchmarks/run.py": "BC = {}\n"}), repo=tmp_path)
+
+
 def test_another_algorithms_package_is_not_other_code_while_nothing_else_imports_it(
     tmp_path,
 ) -> None:
