@@ -181,6 +181,15 @@ ZOO_PPO_PENDULUM: dict[str, Any] = {
     },
 }
 
+#: GAIfO on a task whose episodes end at a goal (Acrobot, MovingDot, MiniGrid-Empty): the
+#: generator's reward ``log D`` (a step cost) instead of imitation's ``-log(1 - D)``, which is
+#: positive at every step and so pays the generator for never reaching the goal (GAIfO then
+#: holds out to the time limit). Measured at the equal budget
+#: (benchmarks/results/gaifo_reward_probe.md): Acrobot P 0.98 on 5 of 5 seeds against
+#: 0.00-0.75, MovingDot 1.00 against -0.98 (3 seeds), MiniGrid-Empty 0.67 against -0.86. Not on
+#: MountainCar (no difference: neither reaches the flag) nor on LunarLander (worse: -0.65).
+GAIFO_GOAL: dict[str, Any] = {"reward": "log-d"}
+
 _SMOKE_LFO = dict(n_random_steps=1000, n_steps=500, policy_gradient_steps=20, idm_gradient_steps=20)
 
 PROFILES: dict[str, Profile] = {
@@ -225,6 +234,7 @@ PROFILES: dict[str, Profile] = {
         },
         bco_random_per_action=5000,
         kwargs={"bc": {"n_batches": 3000}},
+        env_kwargs={"gaifo": {"Acrobot-v1": GAIFO_GOAL}},
         eval_episodes=100,
         curve_freq=10_000,
         curve_episodes=10,
@@ -396,6 +406,9 @@ PROFILES["images"] = Profile(
                 "ent_coef": 0.01,
             },
         },
+    },
+    env_kwargs={
+        "gaifo": {"MovingDot-v0": GAIFO_GOAL, "PixelMiniGrid-Empty-6x6-v0": GAIFO_GOAL},
     },
     eval_episodes=100,
     curve_freq=10_000,
@@ -615,6 +628,17 @@ def retire_superseded(out: Path, cells: list[Cell]) -> int:
     return retire(out, stale)
 
 
+def _variant_label(variant: str, cell: Cell) -> str:
+    """A ``--variant`` cell's label: the variant, with a GAIL/GAIfO cell's budget label after
+    it (their cells at each budget must keep apart keys)."""
+    own = {"default", "equal-budget", "long-budget"} | {
+        p.adversarial_label for p in PROFILES.values()
+    }
+    if variant in own or "|" in variant:
+        raise SystemExit(f"--variant {variant!r}: a profile's own label or a '|' is not a variant")
+    return f"{variant}-{cell.variant}" if cell.algo in ("gaifo", "gail") else variant
+
+
 def _tuned(cells: list[Cell], path: Path, parser: argparse.ArgumentParser) -> list[Cell]:
     """The cells of the yaml's algorithm (its file name: ``sail.yml``) with its kwargs for
     their env on top, labelled ``tuned``; the profile's budget stays (``n_timesteps`` of the
@@ -679,7 +703,8 @@ def main(argv: list[str] | None = None) -> int:
         "--variant",
         default=None,
         help="name of a configuration variant: its cells get this label (in the key) and the "
-        "--set constructor arguments on top of the profile's (sail, iupe and bco cells only)",
+        "--set constructor arguments on top of the profile's; GAIL/GAIfO cells keep their "
+        "budget in the label (e.g. 'log-d-equal-budget'); pick the --algos the arguments fit",
     )
     parser.add_argument(
         "--set",
@@ -747,10 +772,11 @@ def main(argv: list[str] | None = None) -> int:
     if extra and not args.variant:
         parser.error("--set needs --variant (its cells must not share the default cells' keys)")
     if args.variant:
-        cells = [c for c in cells if c.algo in ("sail", "iupe", "bco")]
         cells = [
             dataclasses.replace(
-                c, variant=args.variant, kwargs=tuple(sorted({**dict(c.kwargs), **extra}.items()))
+                c,
+                variant=_variant_label(args.variant, c),
+                kwargs=tuple(sorted({**dict(c.kwargs), **extra}.items())),
             )
             for c in cells
         ]

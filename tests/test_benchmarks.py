@@ -130,7 +130,9 @@ def test_a_profile_change_reruns_only_the_cells_it_changes(
     out.write_text(smoke.read_text())
     records = load_records(out)
     assert records and not any(run.superseded(r) for r in records)
-    assert all(report.made_by(r, r["code"]["commit"]) for r in records)
+    # (as if made on a clean checkout: only the settings are in question here)
+    clean = [{**r, "code": {**r["code"], "dirty": False}} for r in records]
+    assert all(report.made_by(r, r["code"]["commit"]) for r in clean)
     # the profile gives BCO another constructor argument: only BCO's record is superseded
     bco = next(r for r in records if r["algo"] == "bco")
     smoke_profile = run.PROFILES["smoke"]
@@ -141,7 +143,9 @@ def test_a_profile_change_reruns_only_the_cells_it_changes(
     monkeypatch.setitem(run.PROFILES, "smoke", dataclasses.replace(smoke_profile, kwargs=kwargs))
     report._superseded_settings.cache_clear()
     assert [r["key"] for r in records if run.superseded(r)] == [bco["key"]]
-    assert not report.made_by(bco, bco["code"]["commit"])  # marked † until it runs again
+    bco_clean = next(r for r in clean if r["key"] == bco["key"])
+    assert not report.made_by(bco_clean, bco["code"]["commit"])  # marked † until it runs again
+    assert all(report.made_by(r, r["code"]["commit"]) for r in clean if r is not bco_clean)
     # a variant's key is no profile's cell: nothing supersedes it
     assert not run.profile_cells({**bco, "key": bco["key"].replace("|default|", "|other|")})
     argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", ALGOS, "--workers", "1"]
@@ -157,6 +161,20 @@ def test_a_profile_change_reruns_only_the_cells_it_changes(
         assert r["key"] == bco["key"] or after[r["key"]] == r
     assert not any(run.superseded(r) for r in after.values())
     report._superseded_settings.cache_clear()
+
+
+@requires_imitation
+def test_a_gaifo_variant_keeps_its_budgets_apart(tmp_path, capsys) -> None:
+    argv = ["--profile", "smoke", "--envs", "CartPole-v1", "--algos", "gaifo,bco", "--dry-run"]
+    argv += ["--out", str(tmp_path / "grid.jsonl"), "--variant", "x", "--set", '{"k": 1}']
+    capsys.readouterr()
+    assert run.main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()[:-1]
+    keys = sorted(line.split()[0].split("|")[1] for line in lines)
+    assert keys == ["x", "x-equal-budget", "x-own-budget"]
+    assert all('"k": 1' in line for line in lines)
+    with pytest.raises(SystemExit, match="own label"):
+        run.main([*argv[:-4], "--variant", "own-budget", "--set", '{"k": 1}'])
 
 
 def _tiny_bco_cell() -> Cell:
