@@ -3,13 +3,14 @@
     python -m benchmarks.bc_budget --n-batches 20000 [--profile continuous] [--demos 4,25]
         [--envs ...] [--seeds 5] [--workers 1] [--out benchmarks/results/grid-continuous-bc.jsonl]
 
-The profiles train BC for a fixed number of batches of 32 (``n_batches``, 3,000 in the
-``continuous`` profile) whatever the number of trajectories, so 25 trajectories get fewer
-passes over the data than 4. These are the same cells (demonstrations, seeds, held-out
-evaluation, the profile's other arguments) with ``n_batches`` replaced, as the variant
-``<N>-batches``, into a file of their own; ``benchmarks.report`` and
-``benchmarks.compare_quality --algo bc`` put them beside the profile's. ``benchmarks.run
---variant`` only varies the LfO algorithms, whose arguments are what the profile is about.
+The profiles train BC for a fixed number of batches of 32 (``n_batches``: 3,000 in the
+``paper`` profile, 20,000 in the ``continuous`` one since this probe measured 3,000 too few
+there) whatever the number of trajectories, so 25 trajectories get fewer passes over the data
+than 4. These are the same cells (demonstrations, seeds, held-out evaluation, the profile's
+other arguments) with ``n_batches`` replaced, as the variant ``<N>-batches``, into a file of
+their own; ``benchmarks.report`` and ``benchmarks.compare_quality --algo bc`` put them beside
+the profile's. (``benchmarks.run --algos bc --variant 20k-batches --set '{"n_batches": 20000}'``
+builds the same cells, since ``--variant`` takes every algorithm's cells.)
 """
 
 from __future__ import annotations

@@ -1099,11 +1099,11 @@ def test_bc_budget_cells_are_the_profiles_bc_cells_with_another_n_batches() -> N
         demos=None,
         teacher="auto",
     )
-    cells = bc_cells("continuous", n_batches=20000, envs=["Pendulum-v1"], seeds=2, demos=None)
+    cells = bc_cells("continuous", n_batches=3000, envs=["Pendulum-v1"], seeds=2, demos=None)
     assert len(cells) == len(base) == 4  # 4 and 25 trajectories, 2 seeds
     for c, b in zip(cells, base, strict=True):
-        assert c.variant == "20k-batches" and c.key != b.key
-        assert dict(c.kwargs) == {**dict(b.kwargs), "n_batches": 20000}
+        assert c.variant == "3k-batches" and c.key != b.key
+        assert dict(c.kwargs) == {**dict(b.kwargs), "n_batches": 3000}
         assert (c.env, c.seed, c.n_demos, c.teacher, c.eval_episodes) == (
             b.env,
             b.seed,
@@ -1111,6 +1111,6 @@ def test_bc_budget_cells_are_the_profiles_bc_cells_with_another_n_batches() -> N
             b.teacher,
             b.eval_episodes,
         )
-    assert dict(base[0].kwargs)["n_batches"] != 20000
+    assert dict(base[0].kwargs)["n_batches"] != 3000
     with pytest.raises(ValueError, match="n_batches must be > 0"):
         bc_cells("continuous", n_batches=0, envs=None, seeds=1, demos=None)
