@@ -46,12 +46,16 @@ def _by_cell(
     variant: str | None = None,
     algo: str | None = None,
     demos: int | None = None,
+    envs: frozenset[str] | None = None,
 ) -> dict[tuple[str, str, int, int, int], float]:
     """P of each cell; with ``variant`` (``demos``), only that variant's cells (those with that
-    many trajectories), keyed without its name (with 0 trajectories)."""
+    many trajectories), keyed without its name (with 0 trajectories); with ``envs`` (canonical
+    names), only theirs. Where a file holds a cell twice (a stale file), its last record."""
     out = {}
     for r in load_records(path):
         if algo is not None and r["algo"] != algo:
+            continue
+        if envs is not None and canonical_env_name(r["env"]) not in envs:
             continue
         if variant is not None and r["variant"] != variant:
             continue
@@ -79,13 +83,15 @@ def compare(
     variants: tuple[str, str] | None = None,
     demos: tuple[int, int] | None = None,
     algo: str | None = None,
+    envs: frozenset[str] | None = None,
 ) -> list[str]:
     """Markdown rows comparing the cells present in both files (or, with ``variants`` and/or
-    ``demos``, the first configuration's cells in ``before`` with the second's in ``after``)."""
+    ``demos``, the first configuration's cells in ``before`` with the second's in ``after``);
+    with ``envs``, only those envs' cells."""
     va, vb = variants or (None, None)
     na, nb = demos or (None, None)
-    a = _by_cell(before, variant=va, algo=algo, demos=na)
-    b = _by_cell(after, variant=vb, algo=algo, demos=nb)
+    a = _by_cell(before, variant=va, algo=algo, demos=na, envs=envs)
+    b = _by_cell(after, variant=vb, algo=algo, demos=nb, envs=envs)
     common = sorted(set(a) & set(b))
     rng = np.random.default_rng(0)
     if variants is not None or demos is not None:
@@ -180,7 +186,13 @@ def main(argv: list[str] | None = None) -> None:
         "AFTER, matched by env, variant (or --variants), budget and seed",
     )
     parser.add_argument("--algo", default=None, help="only this algorithm's records")
+    parser.add_argument("--envs", default=None, help="comma-separated: only these envs' records")
     args = parser.parse_args(argv)
+    envs = (
+        frozenset(canonical_env_name(e.strip()) for e in args.envs.split(",") if e.strip())
+        if args.envs
+        else None
+    )
     variants = None
     if args.variants is not None:
         names = [v.strip() for v in args.variants.split(",")]
@@ -193,7 +205,9 @@ def main(argv: list[str] | None = None) -> None:
         if len(counts) != 2 or not all(c.isdigit() and int(c) > 0 for c in counts):
             parser.error(f"--demos takes two positive counts, A,B; got {args.demos!r}")
         demos = (int(counts[0]), int(counts[1]))
-    rows = compare(args.before, args.after, variants=variants, demos=demos, algo=args.algo)
+    rows = compare(
+        args.before, args.after, variants=variants, demos=demos, algo=args.algo, envs=envs
+    )
     paired = variants is not None or demos is not None
     sides = list(zip(variants or (None, None), demos or (None, None), strict=True))
     command = shlex.join(sys.argv[1:] if argv is None else argv)

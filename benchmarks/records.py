@@ -79,8 +79,9 @@ def same_code(
     Python files that differ only in comments, docstrings or layout count as the same (their
     syntax trees without docstrings are equal): such a change cannot move a record's numbers.
     So does a change to a ``benchmarks`` module that the modules running the grids' cells
-    (:data:`CELL_MODULES`) do not import at either commit (a probe script, the tuner): it
-    runs none of their cells. With ``algo`` (a record's algorithm, as ``benchmarks.run``
+    (:data:`CELL_MODULES`) do not import at either commit (a probe script, the tuner, the
+    grid builder ``benchmarks/run.py``, whose settings each record holds): it runs none of
+    their cells. With ``algo`` (a record's algorithm, as ``benchmarks.run``
     names it), so does a change to the sub-package of another algorithm
     (:data:`ALGORITHM_PACKAGES`), where at both commits nothing else imports that package
     (:func:`isolated_package`). Any other difference, in a Python file or not, makes other

@@ -524,6 +524,13 @@ def test_compare_quality_variants_pairs_seeds_and_scores_improvement(tmp_path) -
     assert cells[8].startswith("0.78 [")
     with pytest.raises(SystemExit):
         compare_quality.main([str(path), str(path), "--variants", "default"])
+    # --envs keeps only the named envs' cells (by canonical name)
+    pairs = ("loop-only", "default")
+    for envs, rows_left in (({"HalfCheetah"}, table[2:]), ({"Hopper"}, [])):
+        only = compare_quality.compare(
+            path, path, variants=pairs, algo="sail", envs=frozenset(envs)
+        )
+        assert only[2:] == rows_left
 
 
 def test_compare_quality_demos_pairs_trajectory_counts_within_a_variant(tmp_path) -> None:
