@@ -80,8 +80,8 @@ def same_code(
     syntax trees without docstrings are equal): such a change cannot move a record's numbers.
     So does a change to a ``benchmarks`` module that the modules running the grids' cells
     (:data:`CELL_MODULES`) do not import at either commit (a probe script, the tuner, the
-    grid builder ``benchmarks/run.py``, whose settings each record holds): it runs none of
-    their cells. With ``algo`` (a record's algorithm, as ``benchmarks.run``
+    grid builders ``benchmarks/run.py`` and ``benchmarks.ablation``, whose settings each record
+    holds): it runs none of their cells. With ``algo`` (a record's algorithm, as ``benchmarks.run``
     names it), so does a change to the sub-package of another algorithm
     (:data:`ALGORITHM_PACKAGES`), where at both commits nothing else imports that package
     (:func:`isolated_package`). Any other difference, in a Python file or not, makes other
@@ -139,15 +139,15 @@ def _same_code(commit: str, other: str, repo: str, algo: str | None = None) -> b
 
 #: The modules that run the cells of ``benchmarks.run`` and ``benchmarks.ablation``; with what
 #: they import from ``benchmarks`` (:func:`benchmark_imports`), the benchmark code of a record.
-#: ``benchmarks/run.py`` is not one of them: it only builds cells (its profiles) and hands them
-#: to the harness, which records every field of the cell it ran, so what ``run.py`` decides
-#: about a cell is in its record, and a record stands for a cell when its recorded cell is that
-#: cell (``benchmarks.run.superseded``; the driver re-runs a cell whose record differs). A
-#: change to a profile then makes only the cells it changes run again, not the whole grid.
-#: (Were the modules below to import ``run.py``, it would be code of every record again.)
+#: The grid builders are not among them: ``benchmarks/run.py`` (the profiles) and the
+#: ``benchmarks.ablation`` package (its variants) only build cells and hand them to the
+#: harness, which records every field of the cell it ran, so what a builder decides about a
+#: cell is in its record, and a record stands for a cell when its recorded cell is that cell
+#: (``benchmarks.run.superseded``; both drivers re-run a cell whose record differs,
+#: ``benchmarks.run.retire_superseded``). A change to a profile then makes only the cells it
+#: changes run again, not the whole grid. (Were these modules to import a builder, it would be
+#: code of every record again.)
 CELL_MODULES = (
-    "benchmarks/ablation/__init__.py",
-    "benchmarks/ablation/__main__.py",
     "benchmarks/harness.py",
     "benchmarks/executors.py",
 )

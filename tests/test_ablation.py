@@ -101,6 +101,19 @@ def test_records_without_a_code_commit_are_not_reused(smoke, tmp_path) -> None:
     assert [r["key"] for r in stale] == [old["key"]] and "code" not in stale[0]
 
 
+def test_a_record_made_with_other_settings_is_run_again(smoke, tmp_path) -> None:
+    records = load_records(smoke)
+    old = next(r for r in records if r["algo"] == "bco" and r["seed"] == 0)
+    out = tmp_path / "ablation.jsonl"
+    # the same key, made when the variant had other arguments (a changed ablation table)
+    other = {**old, "kwargs": {**old["kwargs"], "policy_gradient_steps": 7}}
+    out.write_text(json.dumps(other) + "\n")
+    assert ablation.main(_smoke_argv(out, "--variants", "bco", "--seeds", "1")) == 0
+    fresh = load_records(out)
+    assert [r["key"] for r in fresh] == [old["key"]] and fresh[0]["kwargs"] == old["kwargs"]
+    assert load_records(ablation.stale_path(out)) == [other]
+
+
 def test_report_renders_the_expected_rows(smoke, tmp_path) -> None:
     md = tmp_path / "ablation.md"
     argv = _smoke_argv(smoke, "--report", "--md", str(md), "--reps", "100", "--seeds", "3")

@@ -531,7 +531,11 @@ def test_the_grid_builder_is_not_the_code_of_a_record(tmp_path) -> None:
         {"benchmarks/run.py": "from benchmarks.harness import run_cell\nBC = {'n': 20000}\n"}
     )
     assert same_code(base, profile, repo=tmp_path)
-    assert not same_code(profile, commit({"benchmarks/harness.py": "X = 1\n"}), repo=tmp_path)
+    harness = commit({"benchmarks/harness.py": "X = 1\n"})
+    assert not same_code(profile, harness, repo=tmp_path)
+    # nor is the ablation's table of variants, which also only builds cells
+    ablation = commit({"benchmarks/ablation/grid.py": "from benchmarks.run import BC\n"})
+    assert same_code(harness, ablation, repo=tmp_path)
     # were the code that runs cells to import it, the builder would be the code of every cell
     imports = commit(
         {"benchmarks/harness.py": "def run_cell(cell):\n    from benchmarks import run\n"}

@@ -24,6 +24,7 @@ from benchmarks.ablation.report import render_report
 from benchmarks.executors import add_executor_args, executor_from_args
 from benchmarks.harness import RESULTS_DIR, load_records, run_cells
 from benchmarks.records import retire_stale, reusable, stale_path
+from benchmarks.run import retire_superseded
 from sail_sb3.common.compat import canonical_env_name
 
 
@@ -150,6 +151,12 @@ def main(argv: list[str] | None = None) -> int:
     moved = retire_stale(out)
     if moved:
         print(f"{moved} record(s) without a code commit moved to {stale_path(out)}; re-running")
+    moved = retire_superseded(out, cells)
+    if moved:
+        print(
+            f"{moved} record(s) made with other settings than these cells of the same key "
+            f"moved to {stale_path(out)}; re-running them"
+        )
     run_cells(cells, out, executor=executor_from_args(args))
     print(f"{len(load_records(out))} records in {out}")
     return 0
