@@ -615,17 +615,19 @@ def superseded(record: Mapping[str, Any]) -> bool:
     return bool(cells) and not any(made_with(c, record) for c in cells)
 
 
+def stands(record: Mapping[str, Any], cells: Mapping[str, Cell]) -> bool:
+    """Whether ``record`` may stand for the cell of its key in ``cells`` (key -> cell): there
+    is none, or the record was made with it."""
+    cell = cells.get(str(record.get("key")))
+    return cell is None or made_with(cell, record)
+
+
 def retire_superseded(out: Path, cells: list[Cell]) -> int:
     """Move the records of ``out`` whose key is one of ``cells`` but whose settings are not
     that cell's to ``<out>.stale.jsonl`` (their cells then run again with the grid's
     settings); returns how many."""
     by_key = {c.key: c for c in cells}
-
-    def stale(record: Mapping[str, Any]) -> bool:
-        cell = by_key.get(str(record.get("key")))
-        return cell is not None and not made_with(cell, record)
-
-    return retire(out, stale)
+    return retire(out, lambda r: not stands(r, by_key))
 
 
 def _variant_label(variant: str, cell: Cell) -> str:
@@ -790,8 +792,7 @@ def main(argv: list[str] | None = None) -> int:
         done = {
             r["key"]
             for r in load_records(out)
-            if (args.keep_stale or reusable(r))
-            and (r["key"] not in by_key or made_with(by_key[r["key"]], r))
+            if (args.keep_stale or reusable(r)) and stands(r, by_key)
         }
         for c in cells:
             print(c.key, json.dumps(dict(c.kwargs)), *(["(recorded)"] if c.key in done else []))

@@ -18,7 +18,7 @@ from benchmarks.run import (
     ENVS,
     N_ACTIONS,
     PROFILES,
-    made_with,
+    stands,
 )
 from sail_sb3.common.compat import canonical_env_name
 from sail_sb3.teachers import auto_teacher_kind
@@ -383,11 +383,7 @@ def dry_run(
     """The cells (key and kwargs) and their estimated core-seconds by env and budget."""
     table = wall_times(results)
     by_key = {c.key: c for c in cells}
-    done = {
-        r["key"]
-        for r in load_records(out)
-        if reusable(r) and (r["key"] not in by_key or made_with(by_key[r["key"]], r))
-    }
+    done = {r["key"] for r in load_records(out) if reusable(r) and stands(r, by_key)}
     lines = [f"{c.key} {json.dumps(dict(c.kwargs), sort_keys=True)}" for c in cells]
     groups: dict[tuple[str, str], list[float]] = {}
     sources: dict[str, int] = {"records": 0, "constant": 0}
